@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(wearstep VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with a C compiler
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(WEARSTEP_BUILD_TESTS "Build the Catch2 test suite" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+
+# Warnings as an interface target. No -ffast-math: results must be reproducible bit for bit.
+add_library(wearstep_warnings INTERFACE)
+target_compile_options(wearstep_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+
+# The engine: core, shape, geometry, contact, physics, state, sim. No HDF5, Boost or CGAL here.
+file(GLOB WEARSTEP_ENGINE_SOURCES CONFIGURE_DEPENDS
+  src/core/*.cpp src/shape/*.cpp src/geometry/*.cpp src/contact/*.cpp
+  src/physics/*.cpp src/state/*.cpp src/sim/*.cpp)
+add_library(wearstep_engine STATIC ${WEARSTEP_ENGINE_SOURCES})
+target_include_directories(wearstep_engine PUBLIC include)
+target_link_libraries(wearstep_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE wearstep_warnings)
+target_compile_definitions(wearstep_engine PUBLIC WEARSTEP_VERSION="${PROJECT_VERSION}")
+
+# Input/output: case files (Boost.Program_options) and checkpoints (HDF5).
+file(GLOB WEARSTEP_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
+add_library(wearstep_io STATIC ${WEARSTEP_IO_SOURCES})
+target_link_libraries(wearstep_io PUBLIC wearstep_engine Boost::program_options PRIVATE HDF5::HDF5 wearstep_warnings)
+
+# The command line: one file per subcommand.
+file(GLOB WEARSTEP_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+add_executable(wearstep ${WEARSTEP_CLI_SOURCES})
+target_link_libraries(wearstep PRIVATE wearstep_io wearstep_warnings)
+
+if(WEARSTEP_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2.13 REQUIRED)
+  include(Catch)
+  file(GLOB WEARSTEP_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+  add_executable(wearstep_tests ${WEARSTEP_TEST_SOURCES})
+  target_link_libraries(wearstep_tests PRIVATE wearstep_io HDF5::HDF5 Catch2::Catch2 wearstep_warnings)
+  target_compile_definitions(wearstep_tests PRIVATE
+    WEARSTEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    WEARSTEP_CLI="$<TARGET_FILE:wearstep>")
+  add_dependencies(wearstep_tests wearstep)
+  catch_discover_tests(wearstep_tests)
+endif()

@@ -1,0 +1,87 @@
+#pragma once
+// The case: every input of a run, as a plain validated struct (SI units throughout).
+// Read from an INI file with read_case_file(); the checkpoint stores the resolved text
+// (case_to_ini) so a restart re-parses exactly the same values.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace wearstep {
+
+struct BowlSpec {
+  double diameter_m = 0.0;  // inner diameter of the cylindrical wall; floor is the plane z = 0
+};
+
+struct BladeSpec {
+  double height_m = 0.0;            // vertical extent of the rectangular blade
+  double thickness_m = 0.0;         // extent across the blade (blade-frame y)
+  double floor_clearance_m = 0.0;   // gap between floor and blade underside
+  double wall_clearance_m = 0.0;    // gap between blade tips and bowl wall
+  double edge_length_m = 0.0;       // target triangle edge length of the blade mesh
+  double rpm = 0.0;                 // revolutions per minute, counter-clockwise about +z
+  double initial_angle_rad = 0.0;   // blade angle at the start of init
+  // Derived: blade length = bowl diameter - 2 * wall clearance.
+};
+
+struct ParticleSpec {
+  std::string shape = "sphere";     // "sphere" (super-quadrics come later)
+  std::int64_t count = 0;
+  double d_min_m = 0.0;             // diameter, uniform distribution in [d_min, d_max]
+  double d_max_m = 0.0;
+  double density_kg_m3 = 0.0;
+};
+
+struct ContactSpec {
+  double k_n_N_per_m = 0.0;          // normal spring stiffness
+  double kt_over_kn = 0.0;           // tangential / normal stiffness ratio
+  double restitution = 0.0;          // particle-particle coefficient of restitution (no-attraction convention)
+  double friction = 0.0;             // particle-particle Coulomb coefficient
+  double wall_restitution = 0.0;     // particle-bowl and particle-blade
+  double wall_friction = 0.0;
+  double tangential_damping = 1.0;   // tangential dashpot damping ratio as a multiple of the normal one
+};
+
+struct TimeSpec {
+  double steps_per_collision = 20.0; // dt = t_c(smallest pair) / steps_per_collision
+  double dt_s = 0.0;                 // 0: derived from steps_per_collision; > 0: forced
+  double window_revolutions = 2.0;   // blade revolutions per wear window (one `step`)
+  double warmup_revolutions = 0.5;   // revolutions turned by `init` after settling
+  double settle_s = 0.3;             // settling time under gravity in `init`, blade still
+};
+
+struct InitSpec {
+  std::uint64_t seed = 1;            // random seed for diameters and placement
+};
+
+struct Case {
+  std::string name;                  // [case] name
+  std::string source;                // where the text came from (file path or "checkpoint"): for messages
+  BowlSpec bowl;
+  BladeSpec blade;
+  ParticleSpec particles;
+  ContactSpec contact;
+  TimeSpec time;
+  InitSpec init;
+  double gravity_m_s2 = 9.81;        // [gravity] g, acting along -z
+  double skin_fraction = 0.2;        // [neighbour] skin: Verlet-list margin as a fraction of d_max
+
+  double blade_length_m() const { return bowl.diameter_m - 2.0 * blade.wall_clearance_m; }
+  double blade_omega_rad_s() const { return blade.rpm * 2.0 * 3.14159265358979323846 / 60.0; }
+};
+
+// Reads and validates a case file. `overrides` are "section.key=value" strings applied after
+// the file (a key given there must exist in the schema). Throws CaseError naming key and file.
+Case read_case_file(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// Same, from text (e.g. the /case group of a checkpoint); `source` names it in messages.
+Case parse_case_text(const std::string& text, const std::string& source,
+                     const std::vector<std::string>& overrides = {});
+
+// The resolved case as INI text: every key of the schema with its value, in schema order.
+// parse_case_text(case_to_ini(c), ...) reproduces c exactly (doubles written with 17 digits).
+std::string case_to_ini(const Case& c);
+
+// One line per key: "section.key  unit  default  description" (for --help and docs).
+std::string case_schema_help();
+
+}  // namespace wearstep

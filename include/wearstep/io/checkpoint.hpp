@@ -1,0 +1,25 @@
+#pragma once
+// HDF5 checkpoints: the versioned, documented schema of docs/checkpoint.md.
+#include <string>
+
+#include "wearstep/state/state.hpp"
+
+namespace wearstep {
+
+inline constexpr const char* checkpoint_format_name = "wearstep-checkpoint";
+inline constexpr int checkpoint_format_version = 1;
+
+// Writes `state` to `path` atomically: the data go to a temporary file beside `path`, which is
+// flushed, closed and renamed into place. Throws Error if `path` exists and !overwrite.
+void write_checkpoint(const std::string& path, const State& state, bool overwrite);
+
+// Reads a checkpoint. Checks format name and version before anything else; a truncated,
+// corrupted, foreign or newer file throws CheckpointError with a one-line message naming the
+// file and what is wrong. Never returns a half-read state.
+State read_checkpoint(const std::string& path);
+
+// Hex digest of everything that decides the future trajectory (all groups but /provenance),
+// independent of HDF5 layout details. Equal states give equal hashes.
+std::string state_content_hash(const State& state);
+
+}  // namespace wearstep

@@ -1,0 +1,117 @@
+#pragma once
+// Linear spring-dashpot contact with a tangential spring, history and a Coulomb cap
+// (paper eqs 1-3; PHYSICS.md sections 2-3). A pure function: all state it needs comes in,
+// all state it changes goes out.
+//
+// Two relative velocities come in, as velocity Verlet has them: the half-step one moves the
+// bodies during the step, so it stretches the tangential spring and is the v_t of the shear
+// power; the predicted end-of-step one drives the dashpots (second order, PHYSICS.md section 2).
+// Stretching the spring with the predicted velocity instead adds an O(dt) error to the
+// tangential oscillation (the stick test then misses by 5% at 50 steps per contact).
+//
+// Sign conventions: `normal` is the unit vector from the other body (particle j or a wall)
+// towards particle i; `overlap_m` > 0 in contact; `v_rel_m_s` is the velocity of i's material
+// at the contact point minus that of the other body there. The returned force acts on i.
+//
+// Restitution convention: the normal force is clipped at zero (no attraction at the end of a
+// contact), with the damping ratio gamma computed from the requested e by the unclipped formula.
+// The output restitution therefore follows the clipped row of PHYSICS.md section 2
+// (e = 0.9 -> 0.9020, e = 0.5 -> 0.5503).
+#include <algorithm>
+#include <cmath>
+
+#include "wearstep/core/types.hpp"
+
+namespace wearstep {
+
+// Damping ratio from a coefficient of restitution: gamma = -ln e / sqrt(pi^2 + ln^2 e).
+inline double damping_ratio_from_restitution(double e) {
+  const double l = std::log(e);
+  return -l / std::sqrt(pi * pi + l * l);
+}
+
+// Material parameters of one kind of contact (particle-particle, or particle-wall).
+struct ContactLaw {
+  double k_n_N_per_m = 0.0;
+  double k_t_N_per_m = 0.0;
+  double gamma_n = 0.0;    // normal damping ratio (from restitution)
+  double gamma_t = 0.0;    // tangential damping ratio
+  double friction = 0.0;   // Coulomb coefficient mu
+};
+
+struct ContactInput {
+  double overlap_m = 0.0;
+  Vec3 normal = Vec3::UnitZ();
+  Vec3 v_rel_m_s = Vec3::Zero();  // relative velocity at the end of the step (predicted): dashpots
+  Vec3 v_drift_m_s = Vec3::Zero(); // relative velocity over the step (half-step): spring increment and shear power
+  Vec3 xi_m = Vec3::Zero();      // tangential spring from the previous step
+  double m_eff_kg = 0.0;         // reduced mass m_i m_j / (m_i + m_j); m_i for a wall
+};
+
+struct ContactOutput {
+  Vec3 force_N = Vec3::Zero();            // total force on i
+  double normal_force_N = 0.0;            // >= 0 after clipping
+  Vec3 tangential_force_N = Vec3::Zero();
+  Vec3 v_t_m_s = Vec3::Zero();            // relative tangential (half-step) velocity: slip rate
+  Vec3 xi_m = Vec3::Zero();               // updated tangential spring
+  double shear_power_W = 0.0;             // |F_t . v_t| (paper eq 5)
+  double slip_energy_J = 0.0;             // dissipated at the Coulomb cap in this step
+  bool sliding = false;
+};
+
+inline ContactOutput linear_spring_dashpot(const ContactLaw& law, const ContactInput& in, double dt_s) {
+  ContactOutput out;
+  const Vec3& n = in.normal;
+  const double v_n = in.v_rel_m_s.dot(n);
+  const Vec3 v_t = in.v_rel_m_s - v_n * n;
+  const Vec3 v_slip = in.v_drift_m_s - in.v_drift_m_s.dot(n) * n;
+  out.v_t_m_s = v_slip;
+
+  // Normal: F_n = k delta - C v_n (v_n < 0 while approaching), clipped at zero.
+  const double c_n = 2.0 * law.gamma_n * std::sqrt(in.m_eff_kg * law.k_n_N_per_m);
+  const double f_n = std::max(0.0, law.k_n_N_per_m * in.overlap_m - c_n * v_n);
+  out.normal_force_N = f_n;
+
+  // Tangential spring: rotate the stored spring into the current tangent plane keeping its
+  // length (the contact frame turns with the bodies), then add this step's displacement.
+  Vec3 xi = in.xi_m - in.xi_m.dot(n) * n;
+  const double old_len2 = in.xi_m.squaredNorm();
+  const double new_len2 = xi.squaredNorm();
+  if (new_len2 > 0.0 && new_len2 != old_len2) xi *= std::sqrt(old_len2 / new_len2);
+  xi += v_slip * dt_s;
+
+  const double c_t = 2.0 * law.gamma_t * std::sqrt(in.m_eff_kg * law.k_t_N_per_m);
+  Vec3 f_t = -law.k_t_N_per_m * xi - c_t * v_t;
+  const double f_cap = law.friction * f_n;
+  const double f_t_norm2 = f_t.squaredNorm();
+  if (f_t_norm2 > f_cap * f_cap) {
+    // Coulomb cap: the force takes the cap's magnitude in the trial direction, and the spring
+    // is truncated so that its elastic force equals the capped force (keeps the spring passive).
+    const double f_t_norm = std::sqrt(f_t_norm2);
+    f_t *= f_cap / f_t_norm;
+    const Vec3 xi_capped = law.k_t_N_per_m > 0.0 ? Vec3(-f_t / law.k_t_N_per_m) : Vec3::Zero();
+    // Dissipation = capped force times the slip along it (the part of the trial stretch removed).
+    out.slip_energy_J = std::max(0.0, -f_t.dot(xi - xi_capped));
+    xi = xi_capped;
+    out.sliding = true;
+  }
+  out.xi_m = xi;
+  out.tangential_force_N = f_t;
+  out.force_N = f_n * n + f_t;
+  out.shear_power_W = std::abs(f_t.dot(v_slip));
+  return out;
+}
+
+// Builds the law of one contact kind from the case's physical inputs.
+inline ContactLaw make_contact_law(double k_n, double kt_over_kn, double restitution, double friction,
+                                   double tangential_damping) {
+  ContactLaw law;
+  law.k_n_N_per_m = k_n;
+  law.k_t_N_per_m = kt_over_kn * k_n;
+  law.gamma_n = damping_ratio_from_restitution(restitution);
+  law.gamma_t = tangential_damping * law.gamma_n;
+  law.friction = friction;
+  return law;
+}
+
+}  // namespace wearstep

@@ -1,0 +1,32 @@
+#pragma once
+// What the time loop needs to know about the world, derived once from the case and the state.
+#include <memory>
+
+#include "wearstep/contact/sphere_mesh.hpp"
+#include "wearstep/core/types.hpp"
+#include "wearstep/physics/contact_law.hpp"
+
+namespace wearstep {
+
+struct Case;
+struct State;
+struct TimeStepInfo;
+
+struct Scene {
+  double dt_s = 0.0;
+  Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
+  ContactLaw particle_law;       // particle-particle
+  ContactLaw wall_law;           // particle-floor, particle-cylinder, particle-blade
+  double skin_m = 0.0;           // Verlet skin
+  bool has_floor = true;         // plane z = 0, normal +z
+  bool has_cylinder = true;      // inner wall of radius bowl_radius_m about the z axis
+  double bowl_radius_m = 0.0;
+  bool has_blade = true;
+  double blade_omega_rad_s = 0.0;  // +z, counter-clockwise seen from above
+  std::shared_ptr<const SphereMeshContacts> blade;  // blade mesh in the blade frame
+};
+
+// The scene of a case: laws from the contact section, the blade from the state's current mesh.
+Scene make_scene(const Case& c, const State& s, double dt_s);
+
+}  // namespace wearstep

@@ -1,0 +1,28 @@
+#pragma once
+// The time step rule and the start-up checks (PHYSICS.md section 2).
+#include <string>
+#include <vector>
+
+#include "wearstep/io/case.hpp"
+
+namespace wearstep {
+
+struct TimeStepInfo {
+  double collision_time_s = 0.0;     // t_c of the shortest contact: two smallest particles
+  double dt_rule_s = 0.0;            // t_c / steps_per_collision, or the forced time.dt_s
+  double stability_limit_s = 0.0;    // central-difference limit of the stiffest single contact
+  double tunnelling_limit_s = 0.0;   // 0.1 r_min / (2 v_tip): blade-relative travel per step
+  double tip_speed_m_s = 0.0;
+  double peak_overlap_m = 0.0;       // particle-blade overlap at tip speed, smallest particle
+  double window_s = 0.0;             // duration of one wear window
+  long window_steps = 0;             // time steps per window (window_s / dt rounded up)
+  double dt_s = 0.0;                 // window_s / window_steps (<= dt_rule_s), used by the run
+  std::vector<std::string> warnings; // not fatal, shown by the CLI
+};
+
+// Derives dt from the case and checks it. Throws CaseError when dt exceeds the stability or the
+// tunnelling limit, with a message giving the limit; `allow_unstable` skips that refusal (tests
+// and stability studies only).
+TimeStepInfo derive_time_step(const Case& c, bool allow_unstable = false);
+
+}  // namespace wearstep

@@ -1,0 +1,42 @@
+#pragma once
+// One wear window (or part of one): the time loop that `step` runs.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+
+#include "wearstep/io/case.hpp"
+#include "wearstep/sim/engine.hpp"
+#include "wearstep/state/state.hpp"
+
+namespace wearstep {
+
+struct Progress {
+  const char* phase = "window";  // "settle", "warm-up" or "window"
+  std::int64_t steps_done = 0;   // in this call
+  std::int64_t steps_total = 0;  // in this call
+  double window_fraction = 0.0;  // of the whole window, after these steps
+  std::int64_t particles = 0;
+};
+using ProgressFn = std::function<void(const Progress&)>;
+
+struct WindowOptions {
+  double until_fraction = 1.0;         // stop when this fraction of the window is done (0 < F <= 1)
+  ProgressFn progress;                 // called every `progress_every` steps and at the end
+  std::int64_t progress_every = 500;
+};
+
+struct WindowResult {
+  std::int64_t steps = 0;              // time steps done by this call
+  bool window_complete = false;
+  EngineCounters counters;
+  double loop_wall_s = 0.0;            // wall time of the time loop alone (no setup, no I/O)
+};
+
+// Continues the window the state is in (or starts the next one when the last is complete):
+// a new window clears the tally and series and fixes dt and the step count from the case.
+WindowResult run_window(const Case& c, State& s, const WindowOptions& options);
+
+// Samples of the blade torque series per window.
+inline constexpr std::int64_t blade_series_samples = 400;
+
+}  // namespace wearstep

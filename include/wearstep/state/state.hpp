@@ -1,0 +1,112 @@
+#pragma once
+// Everything that decides the future trajectory of a run, plus provenance. The checkpoint
+// schema (docs/checkpoint.md) is written from and read into exactly this struct.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "wearstep/core/types.hpp"
+
+namespace wearstep {
+
+// Particle state as a structure of arrays, indexed 0..n-1. `id` is the stable identity used
+// by contact histories; in this version particles are never reordered, so id[i] == i.
+struct ParticleArrays {
+  std::vector<std::int64_t> id;
+  std::vector<double> radius_m;
+  std::vector<double> mass_kg;
+  std::vector<double> inertia_kg_m2;   // sphere: 2/5 m r^2 (scalar)
+  std::vector<Vec3> x_m;               // centre position, bowl frame
+  std::vector<Vec3> v_m_s;             // velocity
+  std::vector<Vec3> omega_rad_s;       // angular velocity
+  std::vector<Vec3> force_N;           // total force of the last force evaluation (velocity Verlet carries it)
+  std::vector<Vec3> torque_N_m;        // total torque of the last force evaluation
+
+  std::size_t size() const { return id.size(); }
+  void resize(std::size_t n);
+};
+
+// Tangential-spring histories of particle-particle contacts, sorted by (id_a, id_b), id_a < id_b.
+struct PairHistory {
+  std::vector<std::int64_t> id_a, id_b;
+  std::vector<Vec3> xi_m;              // tangential spring displacement, bowl frame
+  std::size_t size() const { return id_a.size(); }
+};
+
+// Histories of particle-wall contacts, sorted by (particle id, wall, triangle).
+enum class WallKind : std::int32_t { floor = 0, cylinder = 1, blade = 2 };
+struct WallHistory {
+  std::vector<std::int64_t> particle_id;
+  std::vector<std::int32_t> wall;      // WallKind
+  std::vector<std::int32_t> triangle;  // blade triangle owning the contact; -1 for floor/cylinder
+  std::vector<Vec3> normal;            // contact normal (bowl frame for floor/cylinder, blade frame for blade)
+  std::vector<Vec3> xi_m;              // tangential spring (same frame as normal)
+  std::size_t size() const { return particle_id.size(); }
+};
+
+// The blade: triangle mesh in its own frame (origin on the bowl axis at floor level, blade
+// length along x, thickness along y, z up), and its angle about +z.
+struct BladeState {
+  MatrixX3d V_m;                       // current (worn) vertices
+  MatrixX3i F;                         // triangles, outward counter-clockwise
+  MatrixX3d V_original_m;              // vertices of the unworn blade (same F)
+  double angle_rad = 0.0;              // current angle: bowl-frame position = Rz(angle) * blade-frame position
+};
+
+// Per-triangle tallies accumulated over the current window, in the blade frame.
+struct Tally {
+  std::vector<double> shear_energy_J;      // sum |F_t . v_t| dt (paper eq 5)
+  std::vector<double> slip_energy_J;       // energy dissipated at the Coulomb cap
+  std::vector<double> normal_impulse_N_s;  // sum F_n dt   (-> mean pressure)
+  std::vector<double> sliding_distance_m;  // sum |v_t| dt (-> mean sliding speed with contact_time_s)
+  std::vector<double> contact_time_s;      // sum dt over contact steps
+  std::vector<std::int64_t> contact_steps; // number of (contact, step) pairs
+  std::vector<std::int64_t> contacts_started; // contacts that began on this triangle
+  void resize(std::size_t n_triangles);
+  void clear();
+};
+
+// Blade torque and power samples over the window (for inspect and plots).
+struct BladeSeries {
+  std::vector<double> time_s;
+  std::vector<double> torque_N_m;      // torque the particles exert on the blade about +z (resisting: < 0)
+  std::vector<double> power_W;         // power the blade puts into the particles (= -torque * omega)
+};
+
+// The run clock and window bookkeeping.
+struct RunClock {
+  std::int64_t step_index = 0;         // completed wear windows (checkpoint step-NNN)
+  double time_s = 0.0;                 // simulated time since the start of init
+  double dt_s = 0.0;                   // time step used inside this window
+  std::int64_t window_steps_total = 0; // time steps in one window
+  std::int64_t window_steps_done = 0;  // time steps done in the current window (0 = at window start)
+  double window_start_time_s = 0.0;
+  double window_start_angle_rad = 0.0; // blade angle at window start; angle = start + omega * done * dt
+  double blade_energy_J = 0.0;         // energy the blade put into the particles so far in this window
+  double torque_impulse_N_m_s = 0.0;   // integral of blade torque over the window so far
+  std::uint64_t rng_state = 0;         // random generator state (splitmix64), for reproducible draws
+};
+
+struct Provenance {
+  std::string code_version;
+  std::int32_t threads = 0;
+  double wall_time_s = 0.0;
+  std::string parent_hash;             // content hash of the checkpoint this one continues ("" for init)
+  std::string host;
+  std::string created_utc;
+  std::string command;                 // the command line that produced the file
+};
+
+struct State {
+  std::string case_text;               // resolved case (case_to_ini)
+  ParticleArrays particles;
+  PairHistory pair_history;
+  WallHistory wall_history;
+  BladeState blade;
+  Tally tally;
+  BladeSeries series;
+  RunClock clock;
+  Provenance provenance;               // never decides the trajectory
+};
+
+}  // namespace wearstep

@@ -1,0 +1,41 @@
+#pragma once
+// Shared pieces of the command line: subcommand entry points, progress display, provenance.
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "wearstep/sim/window.hpp"
+#include "wearstep/state/state.hpp"
+
+namespace wearstep::cli {
+
+// Exit codes: 0 success, 1 failure while working (bad file, refused case, failed check),
+// 2 bad usage (unknown option, missing argument).
+inline constexpr int exit_ok = 0, exit_failure = 1, exit_usage = 2;
+
+int cmd_init(const std::vector<std::string>& args);
+int cmd_step(const std::vector<std::string>& args);
+int cmd_inspect(const std::vector<std::string>& args);
+
+// Prints progress to stderr: a rewritten line on a terminal, one line every few seconds
+// otherwise; nothing when quiet.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet);
+  void operator()(const Progress& p);
+  void finish();
+
+ private:
+  bool quiet_, tty_;
+  std::chrono::steady_clock::time_point start_, last_;
+  std::string phase_;
+  bool open_line_ = false;
+};
+
+void set_threads(int threads);       // 0: OpenMP default
+int current_threads();
+Provenance make_provenance(const std::string& command, double wall_time_s, const std::string& parent_hash);
+std::string join_command(const std::string& sub, const std::vector<std::string>& args);
+std::string format_duration(double seconds);
+
+}  // namespace wearstep::cli

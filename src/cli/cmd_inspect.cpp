@@ -1,0 +1,249 @@
+// wearstep inspect FILE.h5 [--json]: what a checkpoint holds, for people and for scripts.
+#include <algorithm>
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <numeric>
+#include <sstream>
+
+#include "cli.hpp"
+#include "wearstep/core/error.hpp"
+#include "wearstep/geometry/blade_mesh.hpp"
+#include "wearstep/io/case.hpp"
+#include "wearstep/io/checkpoint.hpp"
+#include "wearstep/sim/diagnostics.hpp"
+
+namespace po = boost::program_options;
+
+namespace wearstep::cli {
+
+namespace {
+
+struct Hot {
+  int triangle;
+  Vec3 centroid_m;
+  double shear_power_W, slip_power_W, pressure_Pa, sliding_speed_m_s;
+  std::int64_t contact_steps;
+};
+
+struct Summary {
+  std::string file, content_hash;
+  Case c;
+  std::int64_t particles = 0;
+  double window_fraction = 0.0, window_elapsed_s = 0.0;
+  double bed_height_m = 0.0, kinetic_energy_J = 0.0;
+  Overlaps overlaps;
+  double mean_torque_N_m = 0.0, mean_power_W = 0.0;
+  double shear_energy_J = 0.0, slip_energy_J = 0.0, normal_impulse_N_s = 0.0;
+  std::int64_t contact_steps = 0, contacts_started = 0;
+  std::vector<Hot> hottest;
+};
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char ch : s) {
+    switch (ch) {
+      case '"': o += "\\\""; break;
+      case '\\': o += "\\\\"; break;
+      case '\n': o += "\\n"; break;
+      case '\t': o += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(ch) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", ch);
+          o += buf;
+        } else {
+          o += ch;
+        }
+    }
+  }
+  return o;
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+Summary summarise(const std::string& path, const State& s) {
+  Summary m;
+  m.file = path;
+  m.content_hash = state_content_hash(s);
+  m.c = parse_case_text(s.case_text, path + " (/case)");
+  m.particles = static_cast<std::int64_t>(s.particles.size());
+  const auto& k = s.clock;
+  m.window_fraction = k.window_steps_total > 0 ? static_cast<double>(k.window_steps_done) / k.window_steps_total : 0.0;
+  m.window_elapsed_s = k.dt_s * static_cast<double>(k.window_steps_done);
+  m.bed_height_m = bed_height_m(s.particles, 2.0 * m.c.particles.d_max_m);
+  m.kinetic_energy_J = kinetic_energy_J(s.particles);
+  m.overlaps = largest_overlaps(m.c, s);
+  const double T = m.window_elapsed_s;
+  if (T > 0) {
+    m.mean_torque_N_m = k.torque_impulse_N_m_s / T;
+    m.mean_power_W = k.blade_energy_J / T;
+  }
+  const auto& t = s.tally;
+  for (std::size_t f = 0; f < t.shear_energy_J.size(); ++f) {
+    m.shear_energy_J += t.shear_energy_J[f];
+    m.slip_energy_J += t.slip_energy_J[f];
+    m.normal_impulse_N_s += t.normal_impulse_N_s[f];
+    m.contact_steps += t.contact_steps[f];
+    m.contacts_started += t.contacts_started[f];
+  }
+  std::vector<int> order(t.shear_energy_J.size());
+  std::iota(order.begin(), order.end(), 0);
+  const std::size_t top = std::min<std::size_t>(5, order.size());
+  std::partial_sort(order.begin(), order.begin() + static_cast<long>(top), order.end(), [&](int a, int b) {
+    return t.shear_energy_J[a] > t.shear_energy_J[b] || (t.shear_energy_J[a] == t.shear_energy_J[b] && a < b);
+  });
+  for (std::size_t r = 0; r < top && T > 0; ++r) {
+    const int f = order[r];
+    if (t.shear_energy_J[f] <= 0) break;
+    Hot h;
+    h.triangle = f;
+    h.centroid_m = (s.blade.V_m.row(s.blade.F(f, 0)) + s.blade.V_m.row(s.blade.F(f, 1)) + s.blade.V_m.row(s.blade.F(f, 2))).transpose() / 3.0;
+    const double area = triangle_area_m2(s.blade.V_m, s.blade.F, f);
+    h.shear_power_W = t.shear_energy_J[f] / T;
+    h.slip_power_W = t.slip_energy_J[f] / T;
+    h.pressure_Pa = t.normal_impulse_N_s[f] / T / area;
+    h.sliding_speed_m_s = t.contact_time_s[f] > 0 ? t.sliding_distance_m[f] / t.contact_time_s[f] : 0.0;
+    h.contact_steps = t.contact_steps[f];
+    m.hottest.push_back(h);
+  }
+  return m;
+}
+
+void print_text(const Summary& m, const State& s) {
+  const auto& k = s.clock;
+  std::printf("file            %s\n", m.file.c_str());
+  std::printf("case            %s\n", m.c.name.c_str());
+  std::printf("step            %lld (completed wear windows)\n", static_cast<long long>(k.step_index));
+  std::printf("window          %lld / %lld time steps (%.1f%%), dt %.4g s\n", static_cast<long long>(k.window_steps_done),
+              static_cast<long long>(k.window_steps_total), 100.0 * m.window_fraction, k.dt_s);
+  std::printf("time            %.6f s simulated, blade angle %.4f rad\n", k.time_s, s.blade.angle_rad);
+  std::printf("particles       %lld (%s, %.3g-%.3g mm)\n", static_cast<long long>(m.particles),
+              m.c.particles.shape.c_str(), m.c.particles.d_min_m * 1e3, m.c.particles.d_max_m * 1e3);
+  std::printf("bed height      %.2f mm\n", m.bed_height_m * 1e3);
+  std::printf("kinetic energy  %.4g J\n", m.kinetic_energy_J);
+  std::printf("largest overlap %.3g um (particle %.3g, floor %.3g, wall %.3g, blade %.3g um)\n",
+              m.overlaps.largest_m() * 1e6, m.overlaps.particle_m * 1e6, m.overlaps.floor_m * 1e6,
+              m.overlaps.cylinder_m * 1e6, m.overlaps.blade_m * 1e6);
+  std::printf("blade           mean torque %.4g N m, mean power %.4g W over %.4g s (%zu samples stored)\n",
+              m.mean_torque_N_m, m.mean_power_W, m.window_elapsed_s, s.series.time_s.size());
+  std::printf("tally           %zu triangles: shear energy %.4g J (%.4g W), slip energy %.4g J, normal impulse %.4g N s,\n"
+              "                %lld contact-steps, %lld contacts started\n",
+              s.tally.shear_energy_J.size(), m.shear_energy_J,
+              m.window_elapsed_s > 0 ? m.shear_energy_J / m.window_elapsed_s : 0.0, m.slip_energy_J,
+              m.normal_impulse_N_s, static_cast<long long>(m.contact_steps), static_cast<long long>(m.contacts_started));
+  if (!m.hottest.empty()) {
+    std::printf("hottest         triangle   centroid x,y,z (mm)        shear W    pressure Pa  slide m/s  contact-steps\n");
+    for (const Hot& h : m.hottest) {
+      std::printf("                %8d   %7.2f %6.2f %6.2f   %10.4g %12.4g %10.4g %10lld\n", h.triangle,
+                  h.centroid_m.x() * 1e3, h.centroid_m.y() * 1e3, h.centroid_m.z() * 1e3, h.shear_power_W, h.pressure_Pa,
+                  h.sliding_speed_m_s, static_cast<long long>(h.contact_steps));
+    }
+  }
+  const auto& p = s.provenance;
+  std::printf("content hash    %s\n", m.content_hash.c_str());
+  std::printf("parent          %s\n", p.parent_hash.empty() ? "(none: made by init)" : p.parent_hash.c_str());
+  std::printf("made by         %s\n", p.command.c_str());
+  std::printf("                wearstep %s, %d threads, %s wall, %s on %s\n", p.code_version.c_str(), p.threads,
+              format_duration(p.wall_time_s).c_str(), p.created_utc.c_str(), p.host.c_str());
+}
+
+void print_json(const Summary& m, const State& s) {
+  const auto& k = s.clock;
+  const auto& p = s.provenance;
+  std::ostringstream o;
+  o << "{\n";
+  o << "  \"schema\": \"wearstep-inspect\",\n  \"schema_version\": 1,\n";
+  o << "  \"file\": \"" << json_escape(m.file) << "\",\n";
+  o << "  \"case\": \"" << json_escape(m.c.name) << "\",\n";
+  o << "  \"step\": " << k.step_index << ",\n";
+  o << "  \"window\": {\"steps_done\": " << k.window_steps_done << ", \"steps_total\": " << k.window_steps_total
+    << ", \"fraction\": " << num(m.window_fraction) << ", \"dt_s\": " << num(k.dt_s)
+    << ", \"elapsed_s\": " << num(m.window_elapsed_s) << "},\n";
+  o << "  \"time_s\": " << num(k.time_s) << ",\n  \"blade_angle_rad\": " << num(s.blade.angle_rad) << ",\n";
+  o << "  \"particles\": " << m.particles << ",\n";
+  o << "  \"bed_height_m\": " << num(m.bed_height_m) << ",\n";
+  o << "  \"kinetic_energy_J\": " << num(m.kinetic_energy_J) << ",\n";
+  o << "  \"largest_overlap_m\": {\"any\": " << num(m.overlaps.largest_m()) << ", \"particle\": " << num(m.overlaps.particle_m)
+    << ", \"floor\": " << num(m.overlaps.floor_m) << ", \"cylinder\": " << num(m.overlaps.cylinder_m)
+    << ", \"blade\": " << num(m.overlaps.blade_m) << "},\n";
+  o << "  \"blade\": {\"mean_torque_N_m\": " << num(m.mean_torque_N_m) << ", \"mean_power_W\": " << num(m.mean_power_W)
+    << ", \"triangles\": " << s.blade.F.rows() << ", \"vertices\": " << s.blade.V_m.rows()
+    << ", \"volume_m3\": " << num(mesh_volume_m3(s.blade.V_m, s.blade.F)) << "},\n";
+  o << "  \"tally\": {\"shear_energy_J\": " << num(m.shear_energy_J) << ", \"slip_energy_J\": " << num(m.slip_energy_J)
+    << ", \"normal_impulse_N_s\": " << num(m.normal_impulse_N_s) << ", \"contact_steps\": " << m.contact_steps
+    << ", \"contacts_started\": " << m.contacts_started << ", \"mean_shear_power_W\": "
+    << num(m.window_elapsed_s > 0 ? m.shear_energy_J / m.window_elapsed_s : 0.0) << "},\n";
+  o << "  \"hottest_triangles\": [";
+  for (std::size_t i = 0; i < m.hottest.size(); ++i) {
+    const Hot& h = m.hottest[i];
+    o << (i ? ",\n" : "\n") << "    {\"triangle\": " << h.triangle << ", \"centroid_m\": [" << num(h.centroid_m.x()) << ", "
+      << num(h.centroid_m.y()) << ", " << num(h.centroid_m.z()) << "], \"shear_power_W\": " << num(h.shear_power_W)
+      << ", \"slip_power_W\": " << num(h.slip_power_W) << ", \"pressure_Pa\": " << num(h.pressure_Pa)
+      << ", \"sliding_speed_m_s\": " << num(h.sliding_speed_m_s) << ", \"contact_steps\": " << h.contact_steps << "}";
+  }
+  o << (m.hottest.empty() ? "],\n" : "\n  ],\n");
+  o << "  \"content_hash\": \"" << m.content_hash << "\",\n";
+  o << "  \"lineage\": {\"parent_hash\": " << (p.parent_hash.empty() ? std::string("null") : "\"" + p.parent_hash + "\"")
+    << "},\n";
+  o << "  \"provenance\": {\"code_version\": \"" << json_escape(p.code_version) << "\", \"threads\": " << p.threads
+    << ", \"wall_time_s\": " << num(p.wall_time_s) << ", \"host\": \"" << json_escape(p.host) << "\", \"created_utc\": \""
+    << json_escape(p.created_utc) << "\", \"command\": \"" << json_escape(p.command) << "\"}\n";
+  o << "}\n";
+  std::fputs(o.str().c_str(), stdout);
+}
+
+}  // namespace
+
+int cmd_inspect(const std::vector<std::string>& args) {
+  std::string path;
+  bool json = false, help = false;
+  po::options_description opts(
+      "wearstep inspect FILE.h5 [--json]\n\n"
+      "Summarises a checkpoint: case, step, window progress, time, particle count, bed height,\n"
+      "kinetic energy, largest overlaps, mean blade torque and power over the window, tally totals,\n"
+      "the hottest blade triangles, and where the file came from. --json prints the same as one\n"
+      "JSON object (documented in docs/inspect-json.md).\n\nOptions");
+  opts.add_options()("help,h", po::bool_switch(&help), "show this help")("json", po::bool_switch(&json),
+                                                                          "machine-readable output");
+  po::options_description hidden;
+  hidden.add_options()("file", po::value(&path));
+  po::options_description all;
+  all.add(opts).add(hidden);
+  po::positional_options_description pos;
+  pos.add("file", 1);
+  try {
+    po::variables_map vm;
+    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::fprintf(stderr, "wearstep inspect: %s (see wearstep inspect --help)\n", e.what());
+    return exit_usage;
+  }
+  if (help) {
+    std::cout << opts << "\n";
+    return exit_ok;
+  }
+  if (path.empty()) {
+    std::fprintf(stderr, "wearstep inspect: need a checkpoint file (see wearstep inspect --help)\n");
+    return exit_usage;
+  }
+  try {
+    const State s = read_checkpoint(path);
+    const Summary m = summarise(path, s);
+    if (json) print_json(m, s);
+    else print_text(m, s);
+    return exit_ok;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "wearstep inspect: %s\n", e.what());
+    return exit_failure;
+  }
+}
+
+}  // namespace wearstep::cli

@@ -1,0 +1,108 @@
+// wearstep step IN.h5 -o OUT.h5: one wear window (or the part of it up to --until).
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "cli.hpp"
+#include "wearstep/core/error.hpp"
+#include "wearstep/io/case.hpp"
+#include "wearstep/io/checkpoint.hpp"
+#include "wearstep/sim/time_step.hpp"
+#include "wearstep/sim/window.hpp"
+
+namespace po = boost::program_options;
+
+namespace wearstep::cli {
+
+int cmd_step(const std::vector<std::string>& args) {
+  std::string in_path, out_path;
+  double until = 1.0;
+  int threads = 0;
+  bool force = false, quiet = false, help = false;
+  po::options_description opts(
+      "wearstep step IN.h5 -o OUT.h5 [options]\n\n"
+      "Continues the run in IN.h5 to the end of its wear window (time.window_revolutions blade\n"
+      "revolutions), tallying on every blade triangle the shear energy sum |F_t . v_t| dt, slip\n"
+      "dissipation, normal impulse, sliding distance and contact counts, and writes OUT.h5.\n"
+      "If IN.h5 ends a window, a new window starts. IN.h5 is never modified; OUT.h5 appears only\n"
+      "when complete. The same input gives the same bits for any --threads and any split\n"
+      "into --until parts.\n\nOptions");
+  opts.add_options()("help,h", po::bool_switch(&help), "show this help")(
+      "output,o", po::value(&out_path), "checkpoint to write")(
+      "until", po::value(&until),
+      "stop when this fraction (0 < F < 1) of the window, counted from its start, is done, and write a "
+      "mid-window checkpoint that a later step continues")(
+      "threads", po::value(&threads), "OpenMP threads (default: all cores)")(
+      "force", po::bool_switch(&force), "overwrite OUT.h5 if it exists")(
+      "quiet,q", po::bool_switch(&quiet), "no progress output");
+  po::options_description hidden;
+  hidden.add_options()("input", po::value(&in_path));
+  po::options_description all;
+  all.add(opts).add(hidden);
+  po::positional_options_description pos;
+  pos.add("input", 1);
+  try {
+    po::variables_map vm;
+    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::fprintf(stderr, "wearstep step: %s (see wearstep step --help)\n", e.what());
+    return exit_usage;
+  }
+  if (help) {
+    std::cout << opts << "\n";
+    return exit_ok;
+  }
+  if (in_path.empty() || out_path.empty()) {
+    std::fprintf(stderr, "wearstep step: need an input checkpoint and -o OUT.h5 (see wearstep step --help)\n");
+    return exit_usage;
+  }
+  if (!(until > 0.0 && until <= 1.0)) {
+    std::fprintf(stderr, "wearstep step: --until must be in (0, 1], got %g\n", until);
+    return exit_usage;
+  }
+  try {
+    set_threads(threads);
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!force && std::filesystem::exists(out_path)) throw Error(out_path + " exists; use --force to overwrite");
+    if (std::filesystem::exists(out_path) && std::filesystem::equivalent(in_path, out_path)) {
+      throw Error("output " + out_path + " is the input checkpoint; write to a new file");
+    }
+    State s = read_checkpoint(in_path);
+    const std::string parent = state_content_hash(s);
+    const Case c = parse_case_text(s.case_text, in_path + " (/case)");
+    for (const auto& w : derive_time_step(c).warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    ProgressPrinter printer(quiet);
+    WindowOptions opt;
+    opt.until_fraction = until;
+    opt.progress = std::ref(printer);
+    const WindowResult r = run_window(c, s, opt);
+    printer.finish();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    s.provenance = make_provenance(join_command("step", args), wall, parent);
+    if (const auto dir = std::filesystem::path(out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+    write_checkpoint(out_path, s, force);
+    const double elapsed = s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);
+    const double contacts = static_cast<double>(r.counters.pair_contacts + r.counters.wall_contacts);
+    std::printf("wrote %s: step %lld, window %.1f%% done, %lld time steps in %s\n"
+                "  %.3f M particle-steps/s, %.3f M contacts/s (%.3g contacts per particle-step), %lld neighbour rebuilds\n"
+                "  mean blade torque %.4g N m, mean blade power %.4g W\n",
+                out_path.c_str(), static_cast<long long>(s.clock.step_index),
+                100.0 * static_cast<double>(s.clock.window_steps_done) / static_cast<double>(s.clock.window_steps_total),
+                static_cast<long long>(r.steps), format_duration(wall).c_str(),
+                static_cast<double>(r.steps) * static_cast<double>(s.particles.size()) / r.loop_wall_s * 1e-6,
+                contacts / r.loop_wall_s * 1e-6,
+                contacts / (static_cast<double>(r.steps) * static_cast<double>(s.particles.size())),
+                static_cast<long long>(r.counters.neighbour_rebuilds),
+                elapsed > 0 ? s.clock.torque_impulse_N_m_s / elapsed : 0.0,
+                elapsed > 0 ? s.clock.blade_energy_J / elapsed : 0.0);
+    return exit_ok;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "wearstep step: %s\n", e.what());
+    return exit_failure;
+  }
+}
+
+}  // namespace wearstep::cli

@@ -1,0 +1,94 @@
+#include <omp.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+
+#include "cli.hpp"
+
+namespace wearstep::cli {
+
+ProgressPrinter::ProgressPrinter(bool quiet)
+    : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), start_(std::chrono::steady_clock::now()), last_(start_) {}
+
+std::string format_duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  char buf[64];
+  const long t = std::lround(s);
+  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t % 3600) / 60);
+  else if (t >= 60) std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  else std::snprintf(buf, sizeof buf, "%lds", t);
+  return buf;
+}
+
+void ProgressPrinter::operator()(const Progress& p) {
+  if (quiet_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (phase_ != p.phase) {
+    finish();
+    phase_ = p.phase;
+    start_ = now;
+    last_ = now - std::chrono::hours(1);
+  }
+  const bool last_one = p.steps_done == p.steps_total;
+  const double since_last = std::chrono::duration<double>(now - last_).count();
+  if (!last_one && since_last < (tty_ ? 0.25 : 5.0)) return;
+  last_ = now;
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const double frac = p.steps_total > 0 ? static_cast<double>(p.steps_done) / static_cast<double>(p.steps_total) : 1.0;
+  const double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : NAN;
+  const double rate = elapsed > 0 ? static_cast<double>(p.steps_done) * static_cast<double>(p.particles) / elapsed : 0.0;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%-8s %5.1f%%  step %lld/%lld  elapsed %s  ETA %s  %.2f M particle-steps/s",
+                p.phase, 100.0 * frac, static_cast<long long>(p.steps_done), static_cast<long long>(p.steps_total),
+                format_duration(elapsed).c_str(), last_one ? "0s" : format_duration(eta).c_str(), rate * 1e-6);
+  if (p.phase == std::string("window")) {
+    char extra[64];
+    std::snprintf(extra, sizeof extra, "  (window %.1f%%)", 100.0 * p.window_fraction);
+    std::strncat(buf, extra, sizeof buf - std::strlen(buf) - 1);
+  }
+  if (tty_) {
+    std::fprintf(stderr, "\r%s\033[K", buf);
+    open_line_ = true;
+  } else {
+    std::fprintf(stderr, "%s\n", buf);
+  }
+  std::fflush(stderr);
+}
+
+void ProgressPrinter::finish() {
+  if (open_line_) std::fprintf(stderr, "\n");
+  open_line_ = false;
+}
+
+void set_threads(int threads) {
+  if (threads > 0) omp_set_num_threads(threads);
+}
+
+int current_threads() { return omp_get_max_threads(); }
+
+std::string join_command(const std::string& sub, const std::vector<std::string>& args) {
+  std::string s = "wearstep " + sub;
+  for (const auto& a : args) s += " " + a;
+  return s;
+}
+
+Provenance make_provenance(const std::string& command, double wall_time_s, const std::string& parent_hash) {
+  Provenance p;
+  p.code_version = WEARSTEP_VERSION;
+  p.threads = current_threads();
+  p.wall_time_s = wall_time_s;
+  p.parent_hash = parent_hash;
+  char host[256] = {0};
+  if (gethostname(host, sizeof host - 1) == 0) p.host = host;
+  std::time_t t = std::time(nullptr);
+  char when[64];
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  p.created_utc = when;
+  p.command = command;
+  return p;
+}
+
+}  // namespace wearstep::cli

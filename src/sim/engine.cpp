@@ -1,0 +1,309 @@
+#include "wearstep/sim/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "wearstep/core/error.hpp"
+#include "wearstep/physics/contact_law.hpp"
+#include "wearstep/physics/contact_point.hpp"
+
+namespace wearstep {
+
+Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(state.particles.size()) {
+  const auto& P = s_.particles;
+  for (std::size_t p = 0; p < n_; ++p) {
+    if (P.id[p] != static_cast<std::int64_t>(p)) throw Error("particle ids must equal their index in this version");
+  }
+  v_pred_.assign(n_, Vec3::Zero());
+  w_pred_.assign(n_, Vec3::Zero());
+  f_new_.assign(n_, Vec3::Zero());
+  t_new_.assign(n_, Vec3::Zero());
+  xi_floor_.assign(n_, Vec3::Zero());
+  xi_cyl_.assign(n_, Vec3::Zero());
+  floor_active_.assign(n_, 0);
+  cyl_active_.assign(n_, 0);
+  for (int b = 0; b < 2; ++b) {
+    slot_[b].assign(n_ * max_blade_contacts_per_particle, BladeSlot{-1, Vec3::Zero(), Vec3::Zero()});
+    slot_count_[b].assign(n_, 0);
+  }
+  hits_.resize(n_ * max_blade_contacts_per_particle);
+
+  rebuild_neighbours();
+  // Pair histories: both lists are sorted by (a, b); walk them together.
+  const auto& H = s_.pair_history;
+  std::size_t k = 0;
+  for (std::size_t h = 0; h < H.size(); ++h) {
+    const auto a = static_cast<std::int32_t>(H.id_a[h]), b = static_cast<std::int32_t>(H.id_b[h]);
+    while (k < pairs_.size() && (pairs_.i[k] < a || (pairs_.i[k] == a && pairs_.j[k] < b))) ++k;
+    if (k == pairs_.size() || pairs_.i[k] != a || pairs_.j[k] != b) {
+      throw Error("contact history of particles " + std::to_string(a) + " and " + std::to_string(b) +
+                  " does not match particles in range: the checkpoint is inconsistent");
+    }
+    pair_xi_[k] = H.xi_m[h];
+    pair_active_[k] = 1;
+  }
+  const auto& W = s_.wall_history;
+  for (std::size_t h = 0; h < W.size(); ++h) {
+    const auto p = static_cast<std::size_t>(W.particle_id[h]);
+    if (p >= n_) throw Error("wall contact history names particle " + std::to_string(p) + " which does not exist");
+    switch (static_cast<WallKind>(W.wall[h])) {
+      case WallKind::floor: xi_floor_[p] = W.xi_m[h]; floor_active_[p] = 1; break;
+      case WallKind::cylinder: xi_cyl_[p] = W.xi_m[h]; cyl_active_[p] = 1; break;
+      case WallKind::blade: {
+        auto& cnt = slot_count_[cur_][p];
+        if (cnt >= max_blade_contacts_per_particle) throw Error("too many blade contacts stored for one particle");
+        slot_[cur_][p * max_blade_contacts_per_particle + cnt] = BladeSlot{W.triangle[h], W.normal[h], W.xi_m[h]};
+        ++cnt;
+        break;
+      }
+      default: throw Error("unknown wall kind in contact history");
+    }
+  }
+}
+
+void Engine::rebuild_neighbours() {
+  // Keep the tangential springs of pairs that stay in the list (both lists sorted by (i, j)).
+  PairList old = pairs_;
+  std::vector<Vec3> old_xi = pair_xi_;
+  std::vector<std::uint8_t> old_active = pair_active_;
+  build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_);
+  const std::size_t m = pairs_.size();
+  pair_xi_.assign(m, Vec3::Zero());
+  pair_active_.assign(m, 0);
+  pair_force_.assign(m, Vec3::Zero());
+  pair_torque_i_.assign(m, Vec3::Zero());
+  pair_torque_j_.assign(m, Vec3::Zero());
+  std::size_t o = 0;
+  for (std::size_t k = 0; k < m && o < old.size(); ++k) {
+    while (o < old.size() && (old.i[o] < pairs_.i[k] || (old.i[o] == pairs_.i[k] && old.j[o] < pairs_.j[k]))) {
+      if (old_active[o]) throw Error("a touching particle pair left the neighbour list: skin too small or time step too large");
+      ++o;
+    }
+    if (o < old.size() && old.i[o] == pairs_.i[k] && old.j[o] == pairs_.j[k]) {
+      pair_xi_[k] = old_xi[o];
+      pair_active_[k] = old_active[o];
+      ++o;
+    }
+  }
+  build_pair_incidence(pairs_, n_, incidence_);
+  x_at_build_ = s_.particles.x_m;
+  ++counters_.neighbour_rebuilds;
+}
+
+void Engine::compute_pair_forces() {
+  const auto& P = s_.particles;
+  const ContactLaw& law = scene_.particle_law;
+  const double dt = scene_.dt_s;
+  const std::size_t m = pairs_.size();
+  std::int64_t touching = 0;
+#pragma omp parallel for schedule(static) reduction(+ : touching)
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
+    const Vec3 d = P.x_m[a] - P.x_m[b];
+    const double r_sum = P.radius_m[a] + P.radius_m[b];
+    const double dist2 = d.squaredNorm();
+    if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
+      pair_active_[k] = 0;
+      pair_xi_[k].setZero();
+      continue;
+    }
+    ++touching;
+    const double dist = std::sqrt(dist2);
+    const Vec3 n = d / dist;  // from b towards a
+    const double overlap = r_sum - dist;
+    const ContactPoint ca = sphere_contact_point(P.radius_m[a], overlap, n, v_pred_[a], w_pred_[a]);
+    const ContactPoint cb = sphere_contact_point(P.radius_m[b], overlap, Vec3(-n), v_pred_[b], w_pred_[b]);
+    ContactInput in;
+    in.overlap_m = overlap;
+    in.normal = n;
+    in.v_rel_m_s = ca.velocity - cb.velocity;
+    in.v_drift_m_s = point_velocity(ca.arm, P.v_m_s[a], P.omega_rad_s[a]) - point_velocity(cb.arm, P.v_m_s[b], P.omega_rad_s[b]);
+    in.xi_m = pair_xi_[k];
+    in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
+    const ContactOutput out = linear_spring_dashpot(law, in, dt);
+    pair_xi_[k] = out.xi_m;
+    pair_active_[k] = 1;
+    pair_force_[k] = out.force_N;
+    pair_torque_i_[k] = ca.arm.cross(out.force_N);
+    pair_torque_j_[k] = cb.arm.cross(Vec3(-out.force_N));
+  }
+  counters_.pair_contacts += touching;
+}
+
+void Engine::compute_particle_forces(double angle_rad) {
+  const auto& P = s_.particles;
+  const double dt = scene_.dt_s;
+  const ContactLaw& wall = scene_.wall_law;
+  const int old = cur_, nxt = 1 - cur_;
+  std::int64_t wall_count = 0, blade_count = 0;
+  int too_many_blade_contacts = 0;
+
+#pragma omp parallel for schedule(static) reduction(+ : wall_count, blade_count) reduction(max : too_many_blade_contacts)
+  for (std::size_t p = 0; p < n_; ++p) {
+    const double r = P.radius_m[p];
+    const double m = P.mass_kg[p];
+    const Vec3& x = P.x_m[p];
+    Vec3 f = m * scene_.gravity_m_s2;
+    Vec3 t = Vec3::Zero();
+    // Pairs, in increasing partner index: a fixed order whatever the thread count.
+    for (std::int32_t e = incidence_.start[p]; e < incidence_.start[p + 1]; ++e) {
+      const std::int32_t k = incidence_.pair[e];
+      if (!pair_active_[k]) continue;
+      if (incidence_.first[e]) {
+        f += pair_force_[k];
+        t += pair_torque_i_[k];
+      } else {
+        f -= pair_force_[k];
+        t += pair_torque_j_[k];
+      }
+    }
+    // Still walls: floor and cylinder.
+    auto apply_wall = [&](double overlap, const Vec3& n, Vec3& xi) {
+      const ContactPoint cp = sphere_contact_point(r, overlap, n, v_pred_[p], w_pred_[p]);
+      ContactInput in;
+      in.overlap_m = overlap;
+      in.normal = n;
+      in.v_rel_m_s = cp.velocity;
+      in.v_drift_m_s = point_velocity(cp.arm, P.v_m_s[p], P.omega_rad_s[p]);
+      in.xi_m = xi;
+      in.m_eff_kg = m;
+      const ContactOutput out = linear_spring_dashpot(wall, in, dt);
+      xi = out.xi_m;
+      f += out.force_N;
+      t += cp.arm.cross(out.force_N);
+    };
+    // Floor z = 0.
+    if (scene_.has_floor && x.z() < r) {
+      apply_wall(r - x.z(), Vec3::UnitZ(), xi_floor_[p]);
+      floor_active_[p] = 1;
+      ++wall_count;
+    } else {
+      floor_active_[p] = 0;
+      xi_floor_[p].setZero();
+    }
+    // Cylinder wall: contact when the particle reaches past the bowl radius.
+    const double rho = std::hypot(x.x(), x.y());
+    if (scene_.has_cylinder && rho + r > scene_.bowl_radius_m && rho > 0.0) {
+      const Vec3 n(-x.x() / rho, -x.y() / rho, 0.0);
+      apply_wall(rho + r - scene_.bowl_radius_m, n, xi_cyl_[p]);
+      cyl_active_[p] = 1;
+      ++wall_count;
+    } else {
+      cyl_active_[p] = 0;
+      xi_cyl_[p].setZero();
+    }
+    // Blade, found in its own frame.
+    std::uint8_t n_new = 0;
+    if (scene_.has_blade) {
+      try {
+        const int found = blade_contacts(scene_, angle_rad, SphereMotion{x, v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p], r, m},
+                                         &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
+                                         &slot_[nxt][p * max_blade_contacts_per_particle],
+                                         &hits_[p * max_blade_contacts_per_particle], f, t);
+        n_new = static_cast<std::uint8_t>(found);
+        blade_count += found;
+      } catch (...) {
+        // Exceptions must not leave an OpenMP region: flag it and throw after the loop.
+        too_many_blade_contacts = 1;
+      }
+    }
+    slot_count_[nxt][p] = n_new;
+    f_new_[p] = f;
+    t_new_[p] = t;
+  }
+  cur_ = nxt;
+  if (too_many_blade_contacts) {
+    throw Error("a particle touches the blade at more than " + std::to_string(max_blade_contacts_per_particle) +
+                " places at once: the blade mesh is folded or the particle squeezed into it");
+  }
+  counters_.wall_contacts += wall_count + blade_count;
+  counters_.blade_contacts += blade_count;
+}
+
+void Engine::reduce_blade_tally() {
+  // Serial, in particle order: the tallies are plain sums in a fixed order.
+  Tally& T = s_.tally;
+  const double dt = scene_.dt_s;
+  double torque = 0.0;
+  for (std::size_t p = 0; p < n_; ++p) {
+    const int cnt = slot_count_[cur_][p];
+    for (int c = 0; c < cnt; ++c) {
+      const BladeHit& h = hits_[p * max_blade_contacts_per_particle + c];
+      T.shear_energy_J[h.triangle] += h.shear_J;
+      T.slip_energy_J[h.triangle] += h.slip_J;
+      T.normal_impulse_N_s[h.triangle] += h.normal_impulse_N_s;
+      T.sliding_distance_m[h.triangle] += h.sliding_m;
+      T.contact_time_s[h.triangle] += dt;
+      T.contact_steps[h.triangle] += 1;
+      T.contacts_started[h.triangle] += h.started ? 1 : 0;
+      torque += h.torque_z_N_m;
+    }
+  }
+  blade_torque_N_m_ = torque;
+}
+
+void Engine::step(double blade_angle_after_rad) {
+  auto& P = s_.particles;
+  const double dt = scene_.dt_s, half = 0.5 * dt;
+  double max_disp2 = 0.0;
+  // Half kick, drift, and the predicted end-of-step velocities for the dashpots (second order).
+#pragma omp parallel for schedule(static) reduction(max : max_disp2)
+  for (std::size_t p = 0; p < n_; ++p) {
+    const Vec3 a = P.force_N[p] / P.mass_kg[p];
+    const Vec3 alpha = P.torque_N_m[p] / P.inertia_kg_m2[p];
+    P.v_m_s[p] += half * a;
+    P.omega_rad_s[p] += half * alpha;
+    P.x_m[p] += dt * P.v_m_s[p];
+    v_pred_[p] = P.v_m_s[p] + half * a;
+    w_pred_[p] = P.omega_rad_s[p] + half * alpha;
+    max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
+  }
+  s_.blade.angle_rad = blade_angle_after_rad;
+  if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
+  compute_pair_forces();
+  compute_particle_forces(blade_angle_after_rad);
+  // Second half kick with the new forces.
+#pragma omp parallel for schedule(static)
+  for (std::size_t p = 0; p < n_; ++p) {
+    P.force_N[p] = f_new_[p];
+    P.torque_N_m[p] = t_new_[p];
+    P.v_m_s[p] += half * f_new_[p] / P.mass_kg[p];
+    P.omega_rad_s[p] += half * t_new_[p] / P.inertia_kg_m2[p];
+  }
+  reduce_blade_tally();
+  ++counters_.steps;
+}
+
+void Engine::store_histories() const {
+  PairHistory& H = s_.pair_history;
+  H = PairHistory{};
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    if (!pair_active_[k]) continue;
+    H.id_a.push_back(pairs_.i[k]);
+    H.id_b.push_back(pairs_.j[k]);
+    H.xi_m.push_back(pair_xi_[k]);
+  }
+  WallHistory& W = s_.wall_history;
+  W = WallHistory{};
+  auto add = [&](std::size_t p, WallKind kind, std::int32_t tri, const Vec3& n, const Vec3& xi) {
+    W.particle_id.push_back(static_cast<std::int64_t>(p));
+    W.wall.push_back(static_cast<std::int32_t>(kind));
+    W.triangle.push_back(tri);
+    W.normal.push_back(n);
+    W.xi_m.push_back(xi);
+  };
+  for (std::size_t p = 0; p < n_; ++p) {
+    if (floor_active_[p]) add(p, WallKind::floor, -1, Vec3::UnitZ(), xi_floor_[p]);
+    if (cyl_active_[p]) {
+      const Vec3& x = s_.particles.x_m[p];
+      const double rho = std::hypot(x.x(), x.y());
+      add(p, WallKind::cylinder, -1, Vec3(-x.x() / rho, -x.y() / rho, 0.0), xi_cyl_[p]);
+    }
+    for (int c = 0; c < slot_count_[cur_][p]; ++c) {
+      const BladeSlot& sl = slot_[cur_][p * max_blade_contacts_per_particle + c];
+      add(p, WallKind::blade, sl.triangle, sl.normal_b, sl.xi_b_m);
+    }
+  }
+}
+
+}  // namespace wearstep

@@ -1,0 +1,27 @@
+#include "wearstep/sim/scene.hpp"
+
+#include <algorithm>
+
+#include "wearstep/io/case.hpp"
+#include "wearstep/state/state.hpp"
+
+namespace wearstep {
+
+Scene make_scene(const Case& c, const State& s, double dt_s) {
+  Scene scene;
+  scene.dt_s = dt_s;
+  scene.gravity_m_s2 = Vec3(0.0, 0.0, -c.gravity_m_s2);
+  const auto& k = c.contact;
+  scene.particle_law = make_contact_law(k.k_n_N_per_m, k.kt_over_kn, k.restitution, k.friction, k.tangential_damping);
+  scene.wall_law = make_contact_law(k.k_n_N_per_m, k.kt_over_kn, k.wall_restitution, k.wall_friction, k.tangential_damping);
+  scene.skin_m = c.skin_fraction * c.particles.d_max_m;
+  scene.bowl_radius_m = 0.5 * c.bowl.diameter_m;
+  scene.blade_omega_rad_s = c.blade_omega_rad_s();
+  double r_max = 0.5 * c.particles.d_max_m;
+  for (double r : s.particles.radius_m) r_max = std::max(r_max, r);
+  scene.has_blade = s.blade.F.rows() > 0;
+  if (scene.has_blade) scene.blade = std::make_shared<SphereMeshContacts>(s.blade.V_m, s.blade.F, r_max);
+  return scene;
+}
+
+}  // namespace wearstep

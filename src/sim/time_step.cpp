@@ -1,0 +1,75 @@
+#include "wearstep/sim/time_step.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "wearstep/core/error.hpp"
+#include "wearstep/core/types.hpp"
+#include "wearstep/physics/contact_law.hpp"
+
+namespace wearstep {
+
+TimeStepInfo derive_time_step(const Case& c, bool allow_unstable) {
+  TimeStepInfo t;
+  const double r_min = 0.5 * c.particles.d_min_m;
+  const double m_min = c.particles.density_kg_m3 * sphere_volume_m3(r_min);
+  const double k = c.contact.k_n_N_per_m;
+  const double gamma_pp = damping_ratio_from_restitution(c.contact.restitution);
+  const double gamma_w = damping_ratio_from_restitution(c.contact.wall_restitution);
+
+  // Shortest contact: two of the smallest particles (m* = m/2); walls have m* = m.
+  const double omega_pp = std::sqrt(k / (0.5 * m_min));
+  const double omega_w = std::sqrt(k / m_min);
+  t.collision_time_s = pi / (omega_pp * std::sqrt(1.0 - gamma_pp * gamma_pp));
+  t.dt_rule_s = c.time.dt_s > 0.0 ? c.time.dt_s : t.collision_time_s / c.time.steps_per_collision;
+
+  // Stability of one persistent contact: dt_crit = (2/omega)(sqrt(1+gamma^2) - gamma), for the
+  // normal modes and the sphere's tangential-rotational mode omega_t^2 = 3.5 k_t / m*.
+  auto crit = [](double omega, double gamma) { return 2.0 / omega * (std::sqrt(1.0 + gamma * gamma) - gamma); };
+  const double k_t = c.contact.kt_over_kn * k;
+  const double omega_t_pp = std::sqrt(3.5 * k_t / (0.5 * m_min));
+  const double gt_pp = c.contact.tangential_damping * gamma_pp;
+  t.stability_limit_s = std::min({crit(omega_pp, gamma_pp), crit(omega_w, gamma_w),
+                                  crit(omega_t_pp, gt_pp), crit(std::sqrt(3.5 * k_t / m_min), c.contact.tangential_damping * gamma_w)});
+
+  t.tip_speed_m_s = c.blade_omega_rad_s() * 0.5 * c.blade_length_m();
+  const double v_rel_max = 2.0 * t.tip_speed_m_s;  // a particle may meet the blade head-on at blade speed
+  t.tunnelling_limit_s = v_rel_max > 0.0 ? 0.1 * r_min / v_rel_max : INFINITY;
+  t.peak_overlap_m = t.tip_speed_m_s * std::sqrt(m_min / k);
+
+  t.window_s = c.blade.rpm > 0.0 ? c.time.window_revolutions * 60.0 / c.blade.rpm : 0.0;
+  t.window_steps = t.window_s > 0.0 ? static_cast<long>(std::ceil(t.window_s / t.dt_rule_s - 1e-9)) : 0;
+  t.dt_s = t.window_steps > 0 ? t.window_s / static_cast<double>(t.window_steps) : t.dt_rule_s;
+
+  std::ostringstream msg;
+  msg.precision(4);
+  if (!allow_unstable && t.dt_s > t.stability_limit_s) {
+    msg << c.source << ": time step " << t.dt_s << " s is above the stability limit " << t.stability_limit_s
+        << " s (2/omega (sqrt(1+gamma^2) - gamma) for k_n = " << k << " N/m and the smallest particles); "
+        << "raise time.steps_per_collision or lower time.dt_s";
+    throw CaseError(msg.str());
+  }
+  if (!allow_unstable && t.dt_s > t.tunnelling_limit_s) {
+    msg << c.source << ": time step " << t.dt_s << " s lets a particle move more than 10% of its radius relative to "
+        << "the blade in one step (limit " << t.tunnelling_limit_s << " s at tip speed " << t.tip_speed_m_s << " m/s)";
+    throw CaseError(msg.str());
+  }
+  const double clearance = std::min(c.blade.floor_clearance_m, c.blade.wall_clearance_m);
+  if (t.peak_overlap_m > 0.5 * clearance) {
+    std::ostringstream w;
+    w.precision(3);
+    w << "peak particle-blade overlap at tip speed " << t.peak_overlap_m * 1e6 << " um is "
+      << t.peak_overlap_m / clearance << " of the smallest clearance: particles may squeeze into the gap";
+    t.warnings.push_back(w.str());
+  }
+  if (t.peak_overlap_m > 0.05 * c.particles.d_min_m) {
+    std::ostringstream w;
+    w.precision(3);
+    w << "peak overlap at tip speed is " << 100.0 * t.peak_overlap_m / c.particles.d_min_m
+      << "% of the smallest diameter (springs soft for this speed)";
+    t.warnings.push_back(w.str());
+  }
+  return t;
+}
+
+}  // namespace wearstep

@@ -1,0 +1,77 @@
+#include "wearstep/sim/window.hpp"
+
+#include <cmath>
+
+#include "wearstep/core/error.hpp"
+#include "wearstep/sim/scene.hpp"
+#include "wearstep/sim/time_step.hpp"
+
+namespace wearstep {
+
+namespace {
+
+void start_new_window(const Case& c, State& s) {
+  const TimeStepInfo ts = derive_time_step(c);
+  RunClock& k = s.clock;
+  k.dt_s = ts.dt_s;
+  k.window_steps_total = ts.window_steps;
+  k.window_steps_done = 0;
+  k.window_start_time_s = k.time_s;
+  k.window_start_angle_rad = s.blade.angle_rad;
+  k.blade_energy_J = 0.0;
+  k.torque_impulse_N_m_s = 0.0;
+  s.tally.resize(static_cast<std::size_t>(s.blade.F.rows()));
+  s.series = BladeSeries{};
+}
+
+}  // namespace
+
+WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
+  if (!(options.until_fraction > 0.0 && options.until_fraction <= 1.0)) {
+    throw Error("--until must be in (0, 1], got " + std::to_string(options.until_fraction));
+  }
+  RunClock& k = s.clock;
+  if (k.window_steps_done >= k.window_steps_total) start_new_window(c, s);
+  const std::int64_t total = k.window_steps_total;
+  const auto target = static_cast<std::int64_t>(std::llround(options.until_fraction * static_cast<double>(total)));
+  if (target <= k.window_steps_done) {
+    throw Error("the window is already " + std::to_string(100.0 * k.window_steps_done / total) +
+                "% done, past --until " + std::to_string(options.until_fraction));
+  }
+
+  const Scene scene = make_scene(c, s, k.dt_s);
+  Engine engine(scene, s);
+  const double omega = scene.blade_omega_rad_s;
+  const std::int64_t sample_every = std::max<std::int64_t>(1, total / blade_series_samples);
+  WindowResult result;
+  const std::int64_t first = k.window_steps_done;
+  const auto loop_start = std::chrono::steady_clock::now();
+  for (std::int64_t i = first; i < target; ++i) {
+    // Time and angle from integer step counts: no drift, and a split run lands on the same bits.
+    const auto done = i + 1;
+    engine.step(k.window_start_angle_rad + omega * k.dt_s * static_cast<double>(done));
+    k.window_steps_done = done;
+    k.time_s = k.window_start_time_s + k.dt_s * static_cast<double>(done);
+    const double torque = engine.last_blade_torque_N_m();
+    k.torque_impulse_N_m_s += torque * k.dt_s;
+    k.blade_energy_J += -torque * omega * k.dt_s;
+    if (done % sample_every == 0) {
+      s.series.time_s.push_back(k.time_s);
+      s.series.torque_N_m.push_back(torque);
+      s.series.power_W.push_back(-torque * omega);
+    }
+    ++result.steps;
+    if (options.progress && (result.steps % options.progress_every == 0 || done == target)) {
+      options.progress(Progress{"window", result.steps, target - first, static_cast<double>(done) / static_cast<double>(total),
+                                static_cast<std::int64_t>(s.particles.size())});
+    }
+  }
+  result.loop_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+  engine.store_histories();
+  result.window_complete = k.window_steps_done == total;
+  if (result.window_complete) ++k.step_index;
+  result.counters = engine.counters();
+  return result;
+}
+
+}  // namespace wearstep
