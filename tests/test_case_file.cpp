@@ -189,7 +189,7 @@ TEST_CASE("shipped case files parse to the paper's values", "[case]") {
     CHECK(c.bowl.diameter_m == 0.040);
     CHECK(c.blade.floor_clearance_m == 0.0001);
     CHECK(c.blade.wall_clearance_m == 0.0001);
-    CHECK(c.particles.count == 1800);
+    CHECK(c.particles.count == 4000);
     CHECK(c.particles.d_min_m == 0.00145);
     CHECK(c.particles.d_max_m == 0.00155);
     CHECK(c.contact.k_n_N_per_m == 2000.0);
@@ -269,7 +269,7 @@ TEST_CASE("resolved text lists every key under its section header", "[case]") {
   }
   CHECK_THAT(text, Contains("\ng_m_s2 = 9.81\n"));
   CHECK_THAT(text, Contains("\nskin_fraction = 0.2\n"));
-  CHECK_THAT(text, Contains("\ncount = 1800\n"));
+  CHECK_THAT(text, Contains("\ncount = 4000\n"));
   CHECK_THAT(text, Contains("\nshape = sphere\n"));
 }
 

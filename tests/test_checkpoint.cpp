@@ -119,6 +119,24 @@ State make_state(std::uint64_t seed) {
     s.tally.contact_time_s[t] = u(rng);
     s.tally.contact_steps[t] = static_cast<std::int64_t>(rng() >> 2);
     s.tally.contacts_started[t] = static_cast<std::int64_t>(t * 7);
+    s.tally.shear_block_J[t] = u(rng);
+    s.tally.shear_block_sq_J2[t] = u(rng);
+  }
+  s.tally.blocks_done = 7;
+
+  s.wear.alpha_m_per_W = u(rng);
+  s.wear.alpha_calibrated = 1;
+  s.wear.vertex_depth_m = {u(rng), u(rng), u(rng), u(rng)};
+  s.wear.last_depth_m = {u(rng), u(rng), u(rng), u(rng)};
+  for (int k = 0; k < 3; ++k) {
+    s.wear.step.push_back(k + 1);
+    s.wear.volume_m3.push_back(u(rng));
+    s.wear.volume_lost_m3.push_back(u(rng));
+    s.wear.expected_loss_m3.push_back(u(rng));
+    s.wear.max_depth_m.push_back(u(rng));
+    s.wear.max_depth_at_m.push_back(vec());
+    s.wear.blade_power_W.push_back(u(rng));
+    s.wear.substeps.push_back(k + 2);
   }
 
   for (int k = 0; k < 6; ++k) {
@@ -197,6 +215,17 @@ void require_same(const State& a, const State& b) {
   CHECK(same(a.tally.contact_time_s, b.tally.contact_time_s));
   CHECK(same(a.tally.contact_steps, b.tally.contact_steps));
   CHECK(same(a.tally.contacts_started, b.tally.contacts_started));
+  CHECK(same(a.tally.shear_block_J, b.tally.shear_block_J));
+  CHECK(same(a.tally.shear_block_sq_J2, b.tally.shear_block_sq_J2));
+  CHECK(a.tally.blocks_done == b.tally.blocks_done);
+  CHECK(same_double(a.wear.alpha_m_per_W, b.wear.alpha_m_per_W));
+  CHECK(a.wear.alpha_calibrated == b.wear.alpha_calibrated);
+  CHECK(same(a.wear.vertex_depth_m, b.wear.vertex_depth_m));
+  CHECK(same(a.wear.last_depth_m, b.wear.last_depth_m));
+  CHECK(same(a.wear.step, b.wear.step));
+  CHECK(same(a.wear.volume_lost_m3, b.wear.volume_lost_m3));
+  CHECK(same(a.wear.max_depth_at_m, b.wear.max_depth_at_m));
+  CHECK(same(a.wear.substeps, b.wear.substeps));
   CHECK(same(a.series.time_s, b.series.time_s));
   CHECK(same(a.series.torque_N_m, b.series.torque_N_m));
   CHECK(same(a.series.power_W, b.series.power_W));

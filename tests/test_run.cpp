@@ -103,6 +103,12 @@ TEST_CASE("the same checkpoint gives the same bits with 1 or 2 threads", "[run]"
   CHECK(s1.tally.shear_energy_J == s2.tally.shear_energy_J);
 }
 
+TEST_CASE("init gives the same bits with 1 or 2 threads", "[run]") {
+  REQUIRE(run("init " + tiny_case() + " -o " + p("init-t1.h5") + " --threads 1 --quiet").exit_code == 0);
+  REQUIRE(run("init " + tiny_case() + " -o " + p("init-t2.h5") + " --threads 2 --quiet").exit_code == 0);
+  CHECK(state_content_hash(read_checkpoint(p("init-t1.h5"))) == state_content_hash(read_checkpoint(p("init-t2.h5"))));
+}
+
 TEST_CASE("step --until 0.5 then step gives the same bits as one step", "[run]") {
   REQUIRE(run("step " + step0() + " -o " + p("whole.h5") + " --quiet").exit_code == 0);
   REQUIRE(run("step " + step0() + " -o " + p("half.h5") + " --until 0.5 --quiet").exit_code == 0);
@@ -148,6 +154,11 @@ TEST_CASE("bad inputs are refused with a clear message and a non-zero exit", "[r
                       " --set particles.d_min_m=0.02 --set particles.d_max_m=0.02 --quiet");
     CHECK(r.exit_code != 0);
     CHECK_THAT(r.output, Catch::Matchers::Contains("particles.d_max_m"));
+  }
+  SECTION("time step above the stability limit") {
+    const Run r = run("init " + tiny_case() + " -o " + p("never.h5") + " --set time.dt_s=1e-4 --quiet");
+    CHECK(r.exit_code != 0);
+    CHECK_THAT(r.output, Catch::Matchers::Contains("stability limit"));
   }
   SECTION("truncated checkpoint") {
     const std::string cut = p("truncated.h5");

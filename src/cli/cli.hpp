@@ -37,5 +37,6 @@ int current_threads();
 Provenance make_provenance(const std::string& command, double wall_time_s, const std::string& parent_hash);
 std::string join_command(const std::string& sub, const std::vector<std::string>& args);
 std::string format_duration(double seconds);
+double peak_memory_mib();  // peak resident set size of this process
 
 }  // namespace wearstep::cli

@@ -19,6 +19,7 @@ namespace wearstep::cli {
 int cmd_step(const std::vector<std::string>& args) {
   std::string in_path, out_path;
   double until = 1.0;
+  long long max_steps = 0;
   int threads = 0;
   bool force = false, quiet = false, help = false;
   po::options_description opts(
@@ -34,6 +35,7 @@ int cmd_step(const std::vector<std::string>& args) {
       "until", po::value(&until),
       "stop when this fraction (0 < F < 1) of the window, counted from its start, is done, and write a "
       "mid-window checkpoint that a later step continues")(
+      "max-steps", po::value(&max_steps), "also stop after this many time steps (for benchmarks)")(
       "threads", po::value(&threads), "OpenMP threads (default: all cores)")(
       "force", po::bool_switch(&force), "overwrite OUT.h5 if it exists")(
       "quiet,q", po::bool_switch(&quiet), "no progress output");
@@ -77,6 +79,7 @@ int cmd_step(const std::vector<std::string>& args) {
     ProgressPrinter printer(quiet);
     WindowOptions opt;
     opt.until_fraction = until;
+    opt.max_steps = max_steps;
     opt.progress = std::ref(printer);
     const WindowResult r = run_window(c, s, opt);
     printer.finish();
@@ -88,7 +91,7 @@ int cmd_step(const std::vector<std::string>& args) {
     const double contacts = static_cast<double>(r.counters.pair_contacts + r.counters.wall_contacts);
     std::printf("wrote %s: step %lld, window %.1f%% done, %lld time steps in %s\n"
                 "  %.3f M particle-steps/s, %.3f M contacts/s (%.3g contacts per particle-step), %lld neighbour rebuilds\n"
-                "  mean blade torque %.4g N m, mean blade power %.4g W\n",
+                "  mean blade torque %.4g N m, mean blade power %.4g W, peak memory %.1f MiB\n",
                 out_path.c_str(), static_cast<long long>(s.clock.step_index),
                 100.0 * static_cast<double>(s.clock.window_steps_done) / static_cast<double>(s.clock.window_steps_total),
                 static_cast<long long>(r.steps), format_duration(wall).c_str(),
@@ -97,7 +100,7 @@ int cmd_step(const std::vector<std::string>& args) {
                 contacts / (static_cast<double>(r.steps) * static_cast<double>(s.particles.size())),
                 static_cast<long long>(r.counters.neighbour_rebuilds),
                 elapsed > 0 ? s.clock.torque_impulse_N_m_s / elapsed : 0.0,
-                elapsed > 0 ? s.clock.blade_energy_J / elapsed : 0.0);
+                elapsed > 0 ? s.clock.blade_energy_J / elapsed : 0.0, peak_memory_mib());
     return exit_ok;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wearstep step: %s\n", e.what());

@@ -1,4 +1,5 @@
 #include <omp.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -68,6 +69,12 @@ void set_threads(int threads) {
 }
 
 int current_threads() { return omp_get_max_threads(); }
+
+double peak_memory_mib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
 
 std::string join_command(const std::string& sub, const std::vector<std::string>& args) {
   std::string s = "wearstep " + sub;

@@ -62,7 +62,7 @@ struct KeySpec {
   std::string_view unit;         // "-" when dimensionless
   bool required = false;         // false: default is the member's value in Case{}
   Range range{};                 // numeric keys
-  std::string_view allowed{};    // string keys: the one accepted value ("" = any clean text)
+  std::string_view allowed{};    // string keys: accepted values separated by '|' ("" = any clean text)
   std::string_view refusal{};    // string keys: why other values are refused
   std::string_view description;  // one line; also quoted when a required key is missing
 };
@@ -163,6 +163,23 @@ constexpr KeySpec kSchema[] = {
     {.key = "gravity.g_m_s2", .field = [](Case& c) -> auto& { return c.gravity_m_s2; },
      .unit = "m/s^2", .range = at_least(0),
      .description = "gravitational acceleration, acting along -z"},
+
+    {.key = "wear.alpha_m_per_W", .field = [](Case& c) -> auto& { return c.wear.alpha_m_per_W; },
+     .unit = "m/W", .range = at_least(0),
+     .description = "wear coefficient, W_E = alpha S_E (paper eq 6); 0: calibrate on the first window"},
+    {.key = "wear.target_depth_m", .field = [](Case& c) -> auto& { return c.wear.target_depth_m; },
+     .unit = "m", .range = above(0),
+     .description = "calibration: largest triangle wear depth of the first window"},
+    {.key = "wear.driver", .field = [](Case& c) -> auto& { return c.wear.driver; }, .unit = "-",
+     .allowed = "shear|slip", .refusal = "the wear driver is the shear power or the slip dissipation",
+     .description = "tally that drives wear: shear (sum |F_t.v_t| dt, the paper) or slip (Coulomb dissipation)"},
+    {.key = "wear.feature_angle_deg", .field = [](Case& c) -> auto& { return c.wear.feature_angle_deg; },
+     .unit = "deg", .range = open_closed(0, 90),
+     .description = "edges of the original blade bent by more than this are sharp and kept sharp"},
+    {.key = "wear.mass_balance_tolerance",
+     .field = [](Case& c) -> auto& { return c.wear.mass_balance_tolerance; }, .unit = "-",
+     .range = open_closed(0, 1),
+     .description = "largest accepted |volume lost / sum W_E A_E - 1| of one erosion"},
 
     {.key = "neighbour.skin_fraction", .field = [](Case& c) -> auto& { return c.skin_fraction; },
      .unit = "-", .range = open_closed(0, 2),
@@ -342,6 +359,16 @@ struct Assignment {
 
 [[noreturn]] void refuse(const std::string& message) { throw CaseError(message); }
 
+// `allowed` lists the accepted values separated by '|'.
+bool is_allowed(std::string_view allowed, std::string_view text) {
+  while (true) {
+    const std::size_t bar = allowed.find('|');
+    if (allowed.substr(0, bar) == text) return true;
+    if (bar == std::string_view::npos) return false;
+    allowed.remove_prefix(bar + 1);
+  }
+}
+
 void assign(const KeySpec& spec, const Assignment& a, Case& c) {
   const std::string key(spec.key);
   const std::string shown = key + " = '" + a.text + "'";
@@ -349,7 +376,7 @@ void assign(const KeySpec& spec, const Assignment& a, Case& c) {
     if (const std::string_view problem = text_problem(a.text); !problem.empty()) {
       refuse(a.origin + ": " + shown + " " + std::string(problem));
     }
-    if (!spec.allowed.empty() && a.text != spec.allowed) {
+    if (!spec.allowed.empty() && !is_allowed(spec.allowed, a.text)) {
       refuse(a.origin + ": " + shown + " is not supported: " + std::string(spec.refusal) +
              " (allowed: " + std::string(spec.allowed) + ")");
     }

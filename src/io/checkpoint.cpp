@@ -197,12 +197,31 @@ void walk_trajectory(S& s, V& v) {
   v.array("/tally/contact_time_s", tally.contact_time_s, "triangles");
   v.array("/tally/contact_steps", tally.contact_steps, "triangles");
   v.array("/tally/contacts_started", tally.contacts_started, "triangles");
+  v.array("/tally/shear_block_J", tally.shear_block_J, "triangles");
+  v.array("/tally/shear_block_sq_J2", tally.shear_block_sq_J2, "triangles");
+  v.scalar("/tally/blocks_done", tally.blocks_done);
 
   auto& series = s.series;
   v.group("/series");
   v.array("/series/time_s", series.time_s, "samples");
   v.array("/series/torque_N_m", series.torque_N_m, "samples");
   v.array("/series/power_W", series.power_W, "samples");
+
+  auto& wear = s.wear;
+  v.group("/wear");
+  v.scalar("/wear/alpha_m_per_W", wear.alpha_m_per_W);
+  v.scalar("/wear/alpha_calibrated", wear.alpha_calibrated);
+  v.array("/wear/vertex_depth_m", wear.vertex_depth_m, "vertices");
+  v.array("/wear/last_depth_m", wear.last_depth_m, "triangles");
+  v.group("/wear/history");
+  v.array("/wear/history/step", wear.step, "erosions");
+  v.array("/wear/history/volume_m3", wear.volume_m3, "erosions");
+  v.array("/wear/history/volume_lost_m3", wear.volume_lost_m3, "erosions");
+  v.array("/wear/history/expected_loss_m3", wear.expected_loss_m3, "erosions");
+  v.array("/wear/history/max_depth_m", wear.max_depth_m, "erosions");
+  v.vec3("/wear/history/max_depth_at_m", wear.max_depth_at_m, "erosions");
+  v.array("/wear/history/blade_power_W", wear.blade_power_W, "erosions");
+  v.array("/wear/history/substeps", wear.substeps, "erosions");
 
   auto& clock = s.clock;
   v.group("/run");

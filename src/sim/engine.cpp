@@ -230,6 +230,7 @@ void Engine::reduce_blade_tally() {
     for (int c = 0; c < cnt; ++c) {
       const BladeHit& h = hits_[p * max_blade_contacts_per_particle + c];
       T.shear_energy_J[h.triangle] += h.shear_J;
+      T.shear_block_J[h.triangle] += h.shear_J;
       T.slip_energy_J[h.triangle] += h.slip_J;
       T.normal_impulse_N_s[h.triangle] += h.normal_impulse_N_s;
       T.sliding_distance_m[h.triangle] += h.sliding_m;

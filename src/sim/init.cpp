@@ -67,6 +67,9 @@ State initialize_state(const Case& c, const std::string& case_text, const Progre
   s.blade.V_original_m = blade.V_m;
   s.blade.angle_rad = c.blade.initial_angle_rad;
   s.tally.resize(static_cast<std::size_t>(blade.F.rows()));
+  s.wear.alpha_m_per_W = c.wear.alpha_m_per_W;
+  s.wear.vertex_depth_m.assign(static_cast<std::size_t>(blade.V_m.rows()), 0.0);
+  s.wear.last_depth_m.assign(static_cast<std::size_t>(blade.F.rows()), 0.0);
   place_particles(c, s);
 
   const double dt = ts.dt_s;

@@ -24,7 +24,24 @@ void start_new_window(const Case& c, State& s) {
   s.series = BladeSeries{};
 }
 
+// Ends a block of the window: its energies go into the sum of squares.
+void close_tally_block(Tally& t) {
+  for (std::size_t f = 0; f < t.shear_block_J.size(); ++f) {
+    t.shear_block_sq_J2[f] += t.shear_block_J[f] * t.shear_block_J[f];
+    t.shear_block_J[f] = 0.0;
+  }
+  ++t.blocks_done;
+}
+
 }  // namespace
+
+double shear_power_relative_error(const Tally& t, std::size_t f) {
+  const double n = static_cast<double>(t.blocks_done);
+  if (n < 2 || !(t.shear_energy_J[f] > 0.0)) return std::nan("");
+  const double mean = t.shear_energy_J[f] / n;  // complete windows: every block is closed
+  const double var = std::max(0.0, (t.shear_block_sq_J2[f] / n - mean * mean) * n / (n - 1.0));
+  return std::sqrt(var / n) / mean;
+}
 
 WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
   if (!(options.until_fraction > 0.0 && options.until_fraction <= 1.0)) {
@@ -33,7 +50,8 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
   RunClock& k = s.clock;
   if (k.window_steps_done >= k.window_steps_total) start_new_window(c, s);
   const std::int64_t total = k.window_steps_total;
-  const auto target = static_cast<std::int64_t>(std::llround(options.until_fraction * static_cast<double>(total)));
+  auto target = static_cast<std::int64_t>(std::llround(options.until_fraction * static_cast<double>(total)));
+  if (options.max_steps > 0) target = std::min(target, k.window_steps_done + options.max_steps);
   if (target <= k.window_steps_done) {
     throw Error("the window is already " + std::to_string(100.0 * k.window_steps_done / total) +
                 "% done, past --until " + std::to_string(options.until_fraction));
@@ -55,6 +73,7 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
     const double torque = engine.last_blade_torque_N_m();
     k.torque_impulse_N_m_s += torque * k.dt_s;
     k.blade_energy_J += -torque * omega * k.dt_s;
+    if (done * tally_blocks / total != (done - 1) * tally_blocks / total) close_tally_block(s.tally);
     if (done % sample_every == 0) {
       s.series.time_s.push_back(k.time_s);
       s.series.torque_N_m.push_back(torque);

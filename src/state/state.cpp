@@ -22,6 +22,9 @@ void Tally::resize(std::size_t n) {
   contact_time_s.assign(n, 0.0);
   contact_steps.assign(n, 0);
   contacts_started.assign(n, 0);
+  shear_block_J.assign(n, 0.0);
+  shear_block_sq_J2.assign(n, 0.0);
+  blocks_done = 0;
 }
 
 void Tally::clear() { resize(shear_energy_J.size()); }

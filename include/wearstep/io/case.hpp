@@ -34,7 +34,9 @@ struct ParticleSpec {
 struct ContactSpec {
   double k_n_N_per_m = 0.0;          // normal spring stiffness
   double kt_over_kn = 0.0;           // tangential / normal stiffness ratio
-  double restitution = 0.0;          // particle-particle coefficient of restitution (no-attraction convention)
+  double restitution = 0.0;          // particle-particle restitution e: sets the damping ratio by the unclipped
+                                     // formula; the force is clipped at zero, so a collision realises the
+                                     // clipped row of PHYSICS.md section 2 (0.9 -> 0.9020)
   double friction = 0.0;             // particle-particle Coulomb coefficient
   double wall_restitution = 0.0;     // particle-bowl and particle-blade
   double wall_friction = 0.0;
@@ -47,6 +49,14 @@ struct TimeSpec {
   double window_revolutions = 2.0;   // blade revolutions per wear window (one `step`)
   double warmup_revolutions = 0.5;   // revolutions turned by `init` after settling
   double settle_s = 0.3;             // settling time under gravity in `init`, blade still
+};
+
+struct WearSpec {
+  double alpha_m_per_W = 0.0;          // W_E = alpha S_E (paper eq 6); 0: calibrate on the first window
+  double target_depth_m = 2.5e-4;      // calibration target: largest W_E of the first window (paper: 0.25 mm)
+  std::string driver = "shear";        // "shear" (paper eq 5) or "slip" (Coulomb dissipation)
+  double feature_angle_deg = 30.0;     // dihedral deviation above which an original edge is sharp
+  double mass_balance_tolerance = 0.05; // |volume lost / sum W_E A_E - 1| allowed per erosion
 };
 
 struct InitSpec {
@@ -62,6 +72,7 @@ struct Case {
   ContactSpec contact;
   TimeSpec time;
   InitSpec init;
+  WearSpec wear;
   double gravity_m_s2 = 9.81;        // [gravity] g, acting along -z
   double skin_fraction = 0.2;        // [neighbour] skin: Verlet-list margin as a fraction of d_max
 
@@ -78,7 +89,7 @@ Case parse_case_text(const std::string& text, const std::string& source,
                      const std::vector<std::string>& overrides = {});
 
 // The resolved case as INI text: every key of the schema with its value, in schema order.
-// parse_case_text(case_to_ini(c), ...) reproduces c exactly (doubles written with 17 digits).
+// parse_case_text(case_to_ini(c), ...) reproduces c exactly (doubles in shortest round-trip form).
 std::string case_to_ini(const Case& c);
 
 // One line per key: "section.key  unit  default  description" (for --help and docs).

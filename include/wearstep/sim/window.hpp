@@ -21,6 +21,7 @@ using ProgressFn = std::function<void(const Progress&)>;
 
 struct WindowOptions {
   double until_fraction = 1.0;         // stop when this fraction of the window is done (0 < F <= 1)
+  std::int64_t max_steps = 0;          // > 0: also stop after this many time steps (benchmarks)
   ProgressFn progress;                 // called every `progress_every` steps and at the end
   std::int64_t progress_every = 500;
 };
@@ -38,5 +39,11 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options);
 
 // Samples of the blade torque series per window.
 inline constexpr std::int64_t blade_series_samples = 400;
+// Blocks per window for the standard error of the per-triangle shear power.
+inline constexpr std::int64_t tally_blocks = 20;
+
+// Relative standard error of one triangle's mean shear power over the window, from the block
+// energies (batch means): sqrt(var(block) / blocks) / mean(block); NaN with no energy.
+double shear_power_relative_error(const Tally& t, std::size_t triangle);
 
 }  // namespace wearstep

@@ -62,6 +62,12 @@ struct Tally {
   std::vector<double> contact_time_s;      // sum dt over contact steps
   std::vector<std::int64_t> contact_steps; // number of (contact, step) pairs
   std::vector<std::int64_t> contacts_started; // contacts that began on this triangle
+  // Statistics of the shear energy over equal blocks of the window (tally_blocks per window),
+  // for the standard error of S_E: the energy of the block in progress, and the sum of the
+  // squared energies of the blocks done.
+  std::vector<double> shear_block_J;
+  std::vector<double> shear_block_sq_J2;
+  std::int64_t blocks_done = 0;
   void resize(std::size_t n_triangles);
   void clear();
 };
@@ -87,6 +93,23 @@ struct RunClock {
   std::uint64_t rng_state = 0;         // random generator state (splitmix64), for reproducible draws
 };
 
+// Wear bookkeeping over the lifespan: the coefficient in use and one row per erosion.
+struct WearState {
+  double alpha_m_per_W = 0.0;              // W_E = alpha S_E; 0 until set (given or calibrated)
+  std::int32_t alpha_calibrated = 0;       // 1: alpha was calibrated on the first window
+  std::vector<double> vertex_depth_m;      // cumulative wear depth per vertex: distance to the original surface
+  std::vector<double> last_depth_m;        // W_E of the last erosion, per triangle
+  // History, one row per erosion (step index after the window).
+  std::vector<std::int64_t> step;
+  std::vector<double> volume_m3;           // blade volume after the erosion
+  std::vector<double> volume_lost_m3;      // volume before - after
+  std::vector<double> expected_loss_m3;    // sum_E W_E A_E
+  std::vector<double> max_depth_m;         // largest cumulative vertex depth
+  std::vector<Vec3> max_depth_at_m;        // where (blade frame)
+  std::vector<double> blade_power_W;       // mean blade power over the window
+  std::vector<std::int32_t> substeps;
+};
+
 struct Provenance {
   std::string code_version;
   std::int32_t threads = 0;
@@ -105,6 +128,7 @@ struct State {
   BladeState blade;
   Tally tally;
   BladeSeries series;
+  WearState wear;
   RunClock clock;
   Provenance provenance;               // never decides the trajectory
 };
