@@ -287,8 +287,9 @@ TEST_CASE("schema help has one line per key", "[case]") {
   CHECK_THAT(help, Contains("neighbour.skin_fraction"));
   CHECK_THAT(help, Contains("in (0, 2]"));
   CHECK_THAT(help, Contains("one of: sphere"));
-  // A header plus the 29 keys of the schema.
-  CHECK(std::count(help.begin(), help.end(), '\n') == 30);
+  CHECK_THAT(help, Contains("wear.driver"));
+  // A header plus the 34 keys of the schema.
+  CHECK(std::count(help.begin(), help.end(), '\n') == 35);
 }
 
 TEST_CASE("an unknown key is refused with file name and suggestion", "[case]") {
