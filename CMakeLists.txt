@@ -28,6 +28,16 @@ target_include_directories(wearstep_engine PUBLIC include)
 target_link_libraries(wearstep_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE wearstep_warnings)
 target_compile_definitions(wearstep_engine PUBLIC WEARSTEP_VERSION="${PROJECT_VERSION}")
 
+# Wear: erosion of the blade mesh (pure mesh functions) and, in its own target, the only
+# translation unit that includes CGAL (mesh validation and Hausdorff distance; slow to compile).
+find_package(CGAL REQUIRED)
+add_library(wearstep_validate STATIC src/wear/validate.cpp)
+target_link_libraries(wearstep_validate PUBLIC wearstep_engine PRIVATE CGAL::CGAL)
+file(GLOB WEARSTEP_WEAR_SOURCES CONFIGURE_DEPENDS src/wear/*.cpp)
+list(FILTER WEARSTEP_WEAR_SOURCES EXCLUDE REGEX "/validate\\.cpp$")
+add_library(wearstep_wear STATIC ${WEARSTEP_WEAR_SOURCES})
+target_link_libraries(wearstep_wear PUBLIC wearstep_engine wearstep_validate PRIVATE wearstep_warnings)
+
 # Input/output: case files (Boost.Program_options) and checkpoints (HDF5).
 file(GLOB WEARSTEP_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(wearstep_io STATIC ${WEARSTEP_IO_SOURCES})
@@ -36,7 +46,7 @@ target_link_libraries(wearstep_io PUBLIC wearstep_engine Boost::program_options 
 # The command line: one file per subcommand.
 file(GLOB WEARSTEP_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(wearstep ${WEARSTEP_CLI_SOURCES})
-target_link_libraries(wearstep PRIVATE wearstep_io wearstep_warnings)
+target_link_libraries(wearstep PRIVATE wearstep_io wearstep_wear wearstep_warnings)
 
 if(WEARSTEP_BUILD_TESTS)
   enable_testing()
@@ -44,10 +54,13 @@ if(WEARSTEP_BUILD_TESTS)
   include(Catch)
   file(GLOB WEARSTEP_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
   add_executable(wearstep_tests ${WEARSTEP_TEST_SOURCES})
-  target_link_libraries(wearstep_tests PRIVATE wearstep_io HDF5::HDF5 Catch2::Catch2 wearstep_warnings)
+  target_link_libraries(wearstep_tests PRIVATE wearstep_io wearstep_wear HDF5::HDF5 Catch2::Catch2 wearstep_warnings)
   target_compile_definitions(wearstep_tests PRIVATE
     WEARSTEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     WEARSTEP_CLI="$<TARGET_FILE:wearstep>")
   add_dependencies(wearstep_tests wearstep)
-  catch_discover_tests(wearstep_tests)
+  # Tests that run the command line use 2 threads, so they run one at a time (RUN_SERIAL) and
+  # never share the 2 cores; threads wait passively so a loaded machine cannot stall them.
+  catch_discover_tests(wearstep_tests TEST_SPEC "~[run]" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  catch_discover_tests(wearstep_tests TEST_SPEC "[run]" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive" RUN_SERIAL TRUE)
 endif()

@@ -1,14 +1,14 @@
 // End-to-end runs of the tiny case through the command line: determinism across thread counts,
 // restart equivalence, and clear refusals of bad inputs.
 #include <hdf5.h>
-#include <sys/wait.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include "cli_fixture.hpp"
 
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
@@ -16,41 +16,18 @@
 namespace fs = std::filesystem;
 using namespace wearstep;
 
+using namespace wearstep::test;
+
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string output;  // stdout and stderr together
-};
+Run run(const std::string& args) { return run_cli(args); }
 
-Run run(const std::string& args) {
-  const std::string cmd = std::string(WEARSTEP_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128, out};
-}
-
-const fs::path& work_dir() {
-  static const fs::path dir = [] {
-    fs::path d = fs::temp_directory_path() / ("wearstep-run-test-" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    std::atexit([] { std::error_code ec; fs::remove_all(work_dir(), ec); });
-    return d;
-  }();
-  return dir;
-}
-
-std::string tiny_case() { return std::string(WEARSTEP_SOURCE_DIR) + "/tests/cases/tiny.ini"; }
+std::string tiny_case() { return source_path("tests/cases/tiny.ini"); }
 
 // Step 0 of the tiny case, made once per test process.
 std::string step0() {
   static const std::string path = [] {
-    const std::string out = (work_dir() / "step-000.h5").string();
+    const std::string out = scratch("step-000.h5");
     const Run r = run("init " + tiny_case() + " -o " + out + " --quiet");
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
@@ -59,7 +36,7 @@ std::string step0() {
   return path;
 }
 
-std::string p(const std::string& name) { return (work_dir() / name).string(); }
+std::string p(const std::string& name) { return scratch(name); }
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "wearstep/io/case.hpp"
 #include "wearstep/sim/window.hpp"
 #include "wearstep/state/state.hpp"
 
@@ -16,6 +17,20 @@ inline constexpr int exit_ok = 0, exit_failure = 1, exit_usage = 2;
 int cmd_init(const std::vector<std::string>& args);
 int cmd_step(const std::vector<std::string>& args);
 int cmd_inspect(const std::vector<std::string>& args);
+int cmd_run(const std::vector<std::string>& args);
+
+// What `step` and `run` ask of one advance.
+struct StepRequest {
+  std::string out_path;
+  double until = 1.0;
+  long long max_steps = 0;
+  bool force = false, quiet = false;
+  bool brief = false;  // one summary line (run prints one per step)
+  std::string command;
+};
+// Advances `s` (window, then erosion when the window completes) and writes req.out_path.
+// A rejected mesh is written beside the output as OUT.rejected.obj and reported by throwing.
+void advance_and_write(const Case& c, State& s, const StepRequest& req);
 
 // Prints progress to stderr: a rewritten line on a terminal, one line every few seconds
 // otherwise; nothing when quiet.

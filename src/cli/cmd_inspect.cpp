@@ -13,6 +13,7 @@
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
 #include "wearstep/sim/diagnostics.hpp"
+#include "wearstep/sim/window.hpp"
 
 namespace po = boost::program_options;
 
@@ -38,6 +39,11 @@ struct Summary {
   double shear_energy_J = 0.0, slip_energy_J = 0.0, normal_impulse_N_s = 0.0;
   std::int64_t contact_steps = 0, contacts_started = 0;
   std::vector<Hot> hottest;
+  // Wear and statistics.
+  double volume_m3 = 0.0, original_volume_m3 = 0.0;
+  std::int64_t triangles_touched = 0;
+  double median_rse = NAN;          // median relative standard error of S_E over touched triangles
+  double energy_share_rse_10 = NAN; // share of the shear energy on triangles with RSE < 10%
 };
 
 std::string json_escape(const std::string& s) {
@@ -93,6 +99,24 @@ Summary summarise(const std::string& path, const State& s) {
     m.contact_steps += t.contact_steps[f];
     m.contacts_started += t.contacts_started[f];
   }
+  m.volume_m3 = mesh_volume_m3(s.blade.V_m, s.blade.F);
+  m.original_volume_m3 = mesh_volume_m3(s.blade.V_original_m, s.blade.F);
+  if (t.blocks_done >= 2) {
+    std::vector<double> rse;
+    double good = 0.0;
+    for (std::size_t f = 0; f < t.shear_energy_J.size(); ++f) {
+      if (!(t.shear_energy_J[f] > 0.0)) continue;
+      const double e = shear_power_relative_error(t, f);
+      rse.push_back(e);
+      if (e < 0.1) good += t.shear_energy_J[f];
+    }
+    m.triangles_touched = static_cast<std::int64_t>(rse.size());
+    if (!rse.empty()) {
+      std::nth_element(rse.begin(), rse.begin() + static_cast<long>(rse.size() / 2), rse.end());
+      m.median_rse = rse[rse.size() / 2];
+      m.energy_share_rse_10 = good / m.shear_energy_J;
+    }
+  }
   std::vector<int> order(t.shear_energy_J.size());
   std::iota(order.begin(), order.end(), 0);
   const std::size_t top = std::min<std::size_t>(5, order.size());
@@ -146,6 +170,24 @@ void print_text(const Summary& m, const State& s) {
                   h.sliding_speed_m_s, static_cast<long long>(h.contact_steps));
     }
   }
+  const auto& w = s.wear;
+  std::printf("wear            alpha %.4g m/W%s, %zu erosions, blade volume %.6g mm^3 (%.4g mm^3 lost since step 0)\n",
+              w.alpha_m_per_W, w.alpha_calibrated ? " (calibrated)" : w.alpha_m_per_W > 0 ? " (given)" : " (not set yet)",
+              w.step.size(), m.volume_m3 * 1e9, (m.original_volume_m3 - m.volume_m3) * 1e9);
+  if (!w.step.empty()) {
+    const std::size_t e = w.step.size() - 1;
+    std::printf("                last erosion: %.4g mm^3 lost against sum W_E A_E %.4g mm^3 (ratio %.4f), %d sub-steps\n",
+                w.volume_lost_m3[e] * 1e9, w.expected_loss_m3[e] * 1e9, w.volume_lost_m3[e] / w.expected_loss_m3[e],
+                w.substeps[e]);
+    std::printf("                deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm (blade frame)\n",
+                w.max_depth_m[e] * 1e3, w.max_depth_at_m[e].x() * 1e3, w.max_depth_at_m[e].y() * 1e3,
+                w.max_depth_at_m[e].z() * 1e3);
+  }
+  if (m.triangles_touched > 0) {
+    std::printf("statistics      %lld triangles touched; S_E relative standard error (20 blocks): median %.3g,\n"
+                "                %.1f%% of the shear energy on triangles known to better than 10%%\n",
+                static_cast<long long>(m.triangles_touched), m.median_rse, 100.0 * m.energy_share_rse_10);
+  }
   const auto& p = s.provenance;
   std::printf("content hash    %s\n", m.content_hash.c_str());
   std::printf("parent          %s\n", p.parent_hash.empty() ? "(none: made by init)" : p.parent_hash.c_str());
@@ -180,6 +222,21 @@ void print_json(const Summary& m, const State& s) {
     << ", \"normal_impulse_N_s\": " << num(m.normal_impulse_N_s) << ", \"contact_steps\": " << m.contact_steps
     << ", \"contacts_started\": " << m.contacts_started << ", \"mean_shear_power_W\": "
     << num(m.window_elapsed_s > 0 ? m.shear_energy_J / m.window_elapsed_s : 0.0) << "},\n";
+  const auto& w = s.wear;
+  o << "  \"wear\": {\"alpha_m_per_W\": " << num(w.alpha_m_per_W) << ", \"alpha_calibrated\": "
+    << (w.alpha_calibrated ? "true" : "false") << ", \"erosions\": " << w.step.size()
+    << ", \"volume_m3\": " << num(m.volume_m3) << ", \"volume_lost_since_start_m3\": "
+    << num(m.original_volume_m3 - m.volume_m3);
+  if (!w.step.empty()) {
+    const std::size_t e = w.step.size() - 1;
+    o << ", \"last_volume_lost_m3\": " << num(w.volume_lost_m3[e]) << ", \"last_expected_loss_m3\": "
+      << num(w.expected_loss_m3[e]) << ", \"max_depth_m\": " << num(w.max_depth_m[e]) << ", \"max_depth_at_m\": ["
+      << num(w.max_depth_at_m[e].x()) << ", " << num(w.max_depth_at_m[e].y()) << ", " << num(w.max_depth_at_m[e].z())
+      << "], \"substeps\": " << w.substeps[e];
+  }
+  o << "},\n";
+  o << "  \"statistics\": {\"triangles_touched\": " << m.triangles_touched << ", \"median_relative_error\": "
+    << num(m.median_rse) << ", \"energy_share_error_below_10pct\": " << num(m.energy_share_rse_10) << "},\n";
   o << "  \"hottest_triangles\": [";
   for (std::size_t i = 0; i < m.hottest.size(); ++i) {
     const Hot& h = m.hottest[i];

@@ -26,7 +26,11 @@ int cmd_step(const std::vector<std::string>& args) {
       "wearstep step IN.h5 -o OUT.h5 [options]\n\n"
       "Continues the run in IN.h5 to the end of its wear window (time.window_revolutions blade\n"
       "revolutions), tallying on every blade triangle the shear energy sum |F_t . v_t| dt, slip\n"
-      "dissipation, normal impulse, sliding distance and contact counts, and writes OUT.h5.\n"
+      "dissipation, normal impulse, sliding distance and contact counts. When the window is\n"
+      "complete the tally becomes wear (W_E = alpha S_E; alpha calibrated on the first window\n"
+      "unless wear.alpha_m_per_W is given), the blade mesh is moved inward keeping sharp edges\n"
+      "sharp, checked (closed, manifold, outward, no self-intersection, mass balance), and OUT.h5\n"
+      "is written; a mesh that fails is written to OUT.h5.rejected.obj instead and step exits 1.\n"
       "If IN.h5 ends a window, a new window starts. IN.h5 is never modified; OUT.h5 appears only\n"
       "when complete. The same input gives the same bits for any --threads and any split\n"
       "into --until parts.\n\nOptions");
@@ -67,40 +71,21 @@ int cmd_step(const std::vector<std::string>& args) {
   }
   try {
     set_threads(threads);
-    const auto t0 = std::chrono::steady_clock::now();
     if (!force && std::filesystem::exists(out_path)) throw Error(out_path + " exists; use --force to overwrite");
     if (std::filesystem::exists(out_path) && std::filesystem::equivalent(in_path, out_path)) {
       throw Error("output " + out_path + " is the input checkpoint; write to a new file");
     }
     State s = read_checkpoint(in_path);
-    const std::string parent = state_content_hash(s);
     const Case c = parse_case_text(s.case_text, in_path + " (/case)");
     for (const auto& w : derive_time_step(c).warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-    ProgressPrinter printer(quiet);
-    WindowOptions opt;
-    opt.until_fraction = until;
-    opt.max_steps = max_steps;
-    opt.progress = std::ref(printer);
-    const WindowResult r = run_window(c, s, opt);
-    printer.finish();
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    s.provenance = make_provenance(join_command("step", args), wall, parent);
-    if (const auto dir = std::filesystem::path(out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
-    write_checkpoint(out_path, s, force);
-    const double elapsed = s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);
-    const double contacts = static_cast<double>(r.counters.pair_contacts + r.counters.wall_contacts);
-    std::printf("wrote %s: step %lld, window %.1f%% done, %lld time steps in %s\n"
-                "  %.3f M particle-steps/s, %.3f M contacts/s (%.3g contacts per particle-step), %lld neighbour rebuilds\n"
-                "  mean blade torque %.4g N m, mean blade power %.4g W, peak memory %.1f MiB\n",
-                out_path.c_str(), static_cast<long long>(s.clock.step_index),
-                100.0 * static_cast<double>(s.clock.window_steps_done) / static_cast<double>(s.clock.window_steps_total),
-                static_cast<long long>(r.steps), format_duration(wall).c_str(),
-                static_cast<double>(r.steps) * static_cast<double>(s.particles.size()) / r.loop_wall_s * 1e-6,
-                contacts / r.loop_wall_s * 1e-6,
-                contacts / (static_cast<double>(r.steps) * static_cast<double>(s.particles.size())),
-                static_cast<long long>(r.counters.neighbour_rebuilds),
-                elapsed > 0 ? s.clock.torque_impulse_N_m_s / elapsed : 0.0,
-                elapsed > 0 ? s.clock.blade_energy_J / elapsed : 0.0, peak_memory_mib());
+    StepRequest req;
+    req.out_path = out_path;
+    req.until = until;
+    req.max_steps = max_steps;
+    req.force = force;
+    req.quiet = quiet;
+    req.command = join_command("step", args);
+    advance_and_write(c, s, req);
     return exit_ok;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wearstep step: %s\n", e.what());

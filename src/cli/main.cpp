@@ -1,5 +1,8 @@
 // wearstep: DEM wear prediction for mixer blades. This file only dispatches subcommands.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -13,18 +16,31 @@ const char* usage =
     "\n"
     "A run is a chain of HDF5 checkpoints, one per wear window (two blade revolutions by default):\n"
     "  wearstep init CASE.ini -o checkpoints/run/step-000.h5     place, settle and warm up the particles\n"
-    "  wearstep step IN.h5 -o OUT.h5                             simulate one window, tally blade wear power\n"
+    "  wearstep step IN.h5 -o OUT.h5                             simulate one window, tally, erode the blade\n"
+    "  wearstep run IN.h5 --steps 8 --dir DIR                    a lifespan: eight steps, one checkpoint each\n"
     "  wearstep inspect FILE.h5 [--json]                         summarise a checkpoint\n"
     "\n"
     "Each subcommand has its own --help. Cases live in cases/*.ini; every key is documented there\n"
     "and can be overridden with --set section.key=value.\n"
     "\n"
-    "Options: --help, --version\n";
+    "Options: --help, --version\n"
+    "\n"
+    "Threads: --threads N on init/step/run (default: all cores). Waiting threads sleep\n"
+    "(OMP_WAIT_POLICY=passive) unless OMP_WAIT_POLICY is set: spinning threads slow a run by\n"
+    "orders of magnitude on a machine that has other work.\n";
 
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace wearstep::cli;
+  // OpenMP threads that spin while they wait take the core from the thread they wait for
+  // whenever the machine has other work: a 2-thread run next to one other busy process was
+  // measured 500 times slower with libgomp's default than with passive waiting. libgomp reads
+  // the policy when it loads, so set it and start again, unless the user chose one.
+  if (std::getenv("OMP_WAIT_POLICY") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    execv("/proc/self/exe", argv);  // returns only on failure: then run with the default
+  }
   if (argc < 2) {
     std::fputs(usage, stderr);
     return exit_usage;
@@ -42,7 +58,8 @@ int main(int argc, char** argv) {
   if (sub == "init") return cmd_init(args);
   if (sub == "step") return cmd_step(args);
   if (sub == "inspect") return cmd_inspect(args);
-  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step or inspect; see wearstep --help)\n",
+  if (sub == "run") return cmd_run(args);
+  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step, run or inspect; see wearstep --help)\n",
                sub.c_str());
   return exit_usage;
 }

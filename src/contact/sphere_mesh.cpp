@@ -15,6 +15,8 @@ namespace wearstep {
 namespace {
 
 constexpr int max_candidates = 256;  // triangles within one sphere radius; a blade needs ~30
+// Contacts whose normals are closer than this are one contact (see find): 25 degrees.
+const double cos_merge_angle = std::cos(25.0 * 3.14159265358979323846 / 180.0);
 constexpr double eps = std::numeric_limits<double>::epsilon();
 
 // A triangle within reach. No default member initialisers: find() keeps 256 of these on the
@@ -372,12 +374,10 @@ int SphereMeshContacts::find(const Vec3& centre_m, double radius_m, MeshContact*
     member_group[i] = g;
   }
 
-  if (n_groups > max_out)
-    throw Error("SphereMeshContacts::find: " + std::to_string(n_groups) + " contacts but room for " +
-                std::to_string(max_out));
+  MeshContact found[max_candidates];
   for (int g = 0; g < n_groups; ++g) {
     const Candidate& cp = cand[group_best[g]];
-    MeshContact& mc = out[g];
+    MeshContact& mc = found[g];
     mc.triangle = cand_tri[group_first[g]];
     mc.point_m = cp.point;
     const Vec3 offset = centre_m - cp.point;
@@ -392,7 +392,29 @@ int SphereMeshContacts::find(const Vec3& centre_m, double radius_m, MeshContact*
     }
     mc.overlap_m = radius_m - distance_m;
   }
-  return n_groups;
+
+  // A worn surface is slightly concave between facets: a sphere over such a shallow crease has
+  // a distance minimum on each side, with nearly parallel normals. Those are one contact (the
+  // deepest; owned by the lowest triangle), or the force would double over the crease. Real
+  // concave corners (normals more than merge_angle apart) keep one contact per side.
+  int n_out = 0;
+  for (int g = 0; g < n_groups; ++g) {
+    int into = -1;
+    for (int h = 0; h < n_out && into < 0; ++h)
+      if (found[h].normal.dot(found[g].normal) > cos_merge_angle) into = h;
+    if (into < 0) {
+      found[n_out++] = found[g];
+    } else if (found[g].overlap_m > found[into].overlap_m) {
+      const std::int32_t owner = std::min(found[into].triangle, found[g].triangle);
+      found[into] = found[g];
+      found[into].triangle = owner;
+    }
+  }
+  if (n_out > max_out)
+    throw Error("SphereMeshContacts::find: " + std::to_string(n_out) + " contacts but room for " +
+                std::to_string(max_out));
+  for (int g = 0; g < n_out; ++g) out[g] = found[g];
+  return n_out;
 }
 
 }  // namespace wearstep

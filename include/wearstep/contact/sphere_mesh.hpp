@@ -6,7 +6,10 @@
 // Rule: a candidate whose closest point lies on an edge or vertex of its triangle is genuine only
 // if every other triangle sharing that edge or vertex is no closer (within a tolerance);
 // genuine candidates with the same closest point (within tolerance) are merged and the contact
-// is owned by the lowest triangle index among them. In other words, the contacts are the local
+// is owned by the lowest triangle index among them. Last, contacts whose normals are within 25
+// degrees of each other are merged into the deepest of them (still owned by the lowest
+// triangle): on a worn, slightly concave surface a sphere over a shallow crease between facets
+// would otherwise feel the surface twice. In other words, the contacts are the local
 // minima of the distance over the surface that lie within the radius: one for a convex mesh, more
 // where the surface is concave. Tolerances: "no closer" allows 1e-12 r plus a few ulps of the
 // coordinates; "same point" is then 4 sqrt(2 r tol), four times the farthest two near-tied

@@ -1,0 +1,123 @@
+#pragma once
+// The mesh side of erosion, as pure functions over V/F meshes: feature detection on the original
+// blade, node motion by face offsetting (paper eq 7; Jiao 2007, J. Comput. Phys. 220) in
+// inversion-free sub-steps with tangential smoothing, worn-through detection, cumulative wear
+// depth against the original surface, and the mass balance. See PHYSICS.md section 7.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "wearstep/core/error.hpp"
+#include "wearstep/core/types.hpp"
+
+namespace wearstep {
+
+// How many eigen-directions of the offset quadric a vertex keeps; equal to the number of
+// face-normal clusters (sectors between feature edges) around it on the original blade.
+enum class VertexKind : std::int8_t { face = 1, ridge = 2, corner = 3 };
+
+// Sharp features of the ORIGINAL blade, computed once and reused on every worn mesh with the
+// same F, so wear can never round a sharp edge into a smooth one or the reverse.
+struct MeshFeatures {
+  double feature_angle_deg = 30.0;
+  std::vector<VertexKind> kind;                               // #V
+  // For a ridge vertex, the two vertices across its feature edges (its neighbours along the
+  // ridge line); {-1, -1} for face and corner vertices.
+  std::vector<std::array<std::int32_t, 2>> ridge_neighbours;  // #V
+  std::vector<std::array<std::int32_t, 2>> feature_edges;     // (a, b) with a < b, sorted
+  std::vector<double> original_area_m2;                       // #F, the collapse reference
+};
+
+// An edge is a feature edge when the angle between the unit normals of its two triangles
+// exceeds feature_angle_deg (0 for a flat edge). A vertex with no feature edge is a face vertex,
+// with exactly two a ridge vertex, with one or three or more a corner (a ridge that ends, or
+// three sectors meeting). Throws Error unless the mesh is closed, 2-manifold, consistently
+// oriented and free of zero-area triangles, or the angle is outside (0, 180).
+MeshFeatures detect_features(const MatrixX3d& V_original, const MatrixX3i& F, double feature_angle_deg = 30.0);
+
+struct ErosionOptions {
+  // A sub-step moves no vertex by more than this fraction of the smallest altitude of its
+  // triangles; a sub-step that still flips or collapses a triangle is halved.
+  double max_step_fraction = 0.3;
+  // A triangle has collapsed when its area falls below this fraction of its original area.
+  double min_area_fraction = 0.01;
+  int max_substeps = 1000;
+  // Tangential smoothing after each sub-step: Jacobi iterations that move a vertex by
+  // smoothing_weight times the way to its neighbours' mean, projected on its tangent plane
+  // (face), its ridge line (ridge) or not at all (corner).
+  double smoothing_weight = 0.5;
+  int smoothing_iterations = 10;
+  // Smoothing moves that are smaller than this fraction of the local altitude are skipped, so a
+  // patch that is already regular stays exactly where wear put it and wear stays local.
+  double smoothing_dead_zone_fraction = 1e-3;
+  // Eigen-directions weaker than this fraction of the strongest are dropped even where the
+  // vertex kind would keep them (nearly parallel planes have an ill-conditioned intersection).
+  double eigenvalue_floor = 1e-3;
+  // The blade counts as worn through where less than this thickness would remain.
+  double worn_through_margin_m = 1e-5;
+};
+
+struct ErosionReport {
+  int substeps = 0;
+  double volume_before_m3 = 0.0;
+  double volume_after_m3 = 0.0;
+  double expected_volume_m3 = 0.0;   // sum_E W_E A_E with the areas before erosion
+  double min_quality = 0.0;          // min_triangle_quality of the worn mesh
+  double max_depth_m = 0.0;          // largest W_E
+  Vec3 max_depth_at_m = Vec3::Zero();  // centroid of that triangle on the worn mesh
+  // Smallest material thickness estimated to remain along a moving vertex's inward direction,
+  // and the vertex position (before erosion); infinite if no vertex moves or no ray hits.
+  double min_thickness_left_m = 0.0;
+  Vec3 min_thickness_at_m = Vec3::Zero();
+};
+
+// Thrown by erode when the requested wear would leave less than the margin of material
+// somewhere; V is left unchanged. position_m is the vertex in the blade frame.
+class WornThroughError : public Error {
+ public:
+  WornThroughError(const std::string& message, std::int32_t vertex, const Vec3& position_m, double thickness_m,
+                   double depth_m)
+      : Error(message), vertex(vertex), position_m(position_m), thickness_m(thickness_m), depth_m(depth_m) {}
+  std::int32_t vertex;
+  Vec3 position_m;     // where it wears through
+  double thickness_m;  // material along the inward direction before this erosion
+  double depth_m;      // what this erosion would remove there, from both sides
+};
+
+// Moves V (#V x 3) so that every triangle E of F (#F x 3) recedes inward by wear_depth_m[E]
+// (#F, >= 0, metres). Each sub-step offsets every triangle plane by its share of the depth and
+// moves vertex i to the weighted least-squares intersection of the offset planes of its
+// triangles, u_i = sum_{j kept} (e_j . b / l_j) e_j with A = sum_E A_E n_E n_E^T = sum l_j e_j e_j^T
+// and b = -sum_E A_E d_E n_E, keeping the kind(i) strongest directions. For a face vertex on a
+// flat patch this is paper eq 7 with beta_iE = A_E / sum_{E' incident to i} A_E' (area weights):
+// the vertex moves along the normal by the area-weighted mean depth, which makes the volume
+// removed equal sum_E W_E A_E to first order exactly. A ridge vertex moves to where the offset
+// planes of its two sectors meet (no motion along the ridge), a corner to where all meet.
+// Throws WornThroughError (see above) or Error (bad sizes, negative or non-finite depths, no
+// admissible sub-step, too many sub-steps); on any throw V is unchanged.
+ErosionReport erode(MatrixX3d& V, const MatrixX3i& F, const MeshFeatures& features,
+                    const std::vector<double>& wear_depth_m, const ErosionOptions& options = {});
+
+// Per vertex (#V), the distance from V's vertex to the surface of the original mesh
+// (V_original, F): the cumulative wear depth. V and V_original share F, vertex for vertex.
+std::vector<double> vertex_wear_depth(const MatrixX3d& V, const MatrixX3d& V_original, const MatrixX3i& F);
+
+struct MassBalance {
+  double volume_lost_m3 = 0.0;        // mesh_volume(before) - mesh_volume(after)
+  double expected_m3 = 0.0;           // sum_E W_E A_E(before), the paper's definition
+  double ratio = 0.0;                 // volume_lost / expected (NaN when expected is 0)
+  // sum_E W_E (A_E(before) + A_E(after)) / 2: faces shrink as a convex blade wears, so this
+  // trapezoidal estimate is second-order accurate where the paper's is first-order.
+  double expected_midpoint_m3 = 0.0;
+  double ratio_midpoint = 0.0;
+};
+
+MassBalance mass_balance(const MatrixX3d& V_before, const MatrixX3d& V_after, const MatrixX3i& F,
+                         const std::vector<double>& wear_depth_m);
+
+// Smallest 4 sqrt(3) A / (l0^2 + l1^2 + l2^2) over the triangles: 1 equilateral, 0 degenerate,
+// sqrt(3)/2 for the right isosceles triangles of build_blade_mesh.
+double min_triangle_quality(const MatrixX3d& V, const MatrixX3i& F);
+
+}  // namespace wearstep

@@ -1,0 +1,68 @@
+// The part of `step` and `run` that advances a state by one window (or part of one), erodes the
+// blade, and writes the next checkpoint, with what the user should see of it.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "cli.hpp"
+#include "wearstep/core/error.hpp"
+#include "wearstep/io/checkpoint.hpp"
+#include "wearstep/io/mesh_file.hpp"
+#include "wearstep/sim/time_step.hpp"
+#include "wearstep/wear/advance.hpp"
+
+namespace wearstep::cli {
+
+void advance_and_write(const Case& c, State& s, const StepRequest& req) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string parent = state_content_hash(s);
+  ProgressPrinter printer(req.quiet);
+  WindowOptions opt;
+  opt.until_fraction = req.until;
+  opt.max_steps = req.max_steps;
+  opt.progress = std::ref(printer);
+  AdvanceResult r;
+  try {
+    r = advance(c, s, opt);
+  } catch (const MeshRejected& e) {
+    printer.finish();
+    const std::string rejected = req.out_path + ".rejected.obj";
+    write_obj_mm(rejected, e.V_m, e.F);
+    throw Error(std::string(e.what()) + "; no checkpoint written, the rejected mesh is in " + rejected);
+  }
+  printer.finish();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.provenance = make_provenance(req.command, wall, parent);
+  if (const auto dir = std::filesystem::path(req.out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+  write_checkpoint(req.out_path, s, req.force);
+
+  const double elapsed = s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);
+  const WindowResult& w = r.window;
+  const double contacts = static_cast<double>(w.counters.pair_contacts + w.counters.wall_contacts);
+  const double particle_steps = static_cast<double>(w.steps) * static_cast<double>(s.particles.size());
+  std::printf("wrote %s: step %lld, window %.1f%% done, %lld time steps in %s\n", req.out_path.c_str(),
+              static_cast<long long>(s.clock.step_index),
+              100.0 * static_cast<double>(s.clock.window_steps_done) / static_cast<double>(s.clock.window_steps_total),
+              static_cast<long long>(w.steps), format_duration(wall).c_str());
+  if (!req.brief) {
+    std::printf("  %.3f M particle-steps/s, %.3f M contacts/s (%.3g contacts per particle-step), %lld neighbour rebuilds\n",
+                particle_steps / w.loop_wall_s * 1e-6, contacts / w.loop_wall_s * 1e-6, contacts / particle_steps,
+                static_cast<long long>(w.counters.neighbour_rebuilds));
+    std::printf("  mean blade torque %.4g N m, mean blade power %.4g W, peak memory %.1f MiB\n",
+                elapsed > 0 ? s.clock.torque_impulse_N_m_s / elapsed : 0.0,
+                elapsed > 0 ? s.clock.blade_energy_J / elapsed : 0.0, peak_memory_mib());
+  }
+  if (r.wear) {
+    const WearReport& x = *r.wear;
+    std::printf("  wear: alpha %.4g m/W%s, largest W_E %.4g mm, volume lost %.4g mm^3 (sum W_E A_E %.4g mm^3, ratio %.4f), "
+                "%d sub-steps, min quality %.3f\n",
+                x.alpha_m_per_W, x.calibrated_now ? " (calibrated now)" : "", x.max_wear_m * 1e3,
+                x.balance.volume_lost_m3 * 1e9, x.balance.expected_m3 * 1e9, x.balance.ratio, x.erosion.substeps,
+                x.erosion.min_quality);
+    std::printf("  deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm; mesh valid, volume %.6g mm^3\n",
+                x.max_vertex_depth_m * 1e3, x.max_vertex_depth_at_m.x() * 1e3, x.max_vertex_depth_at_m.y() * 1e3,
+                x.max_vertex_depth_at_m.z() * 1e3, x.check.volume_m3 * 1e9);
+  }
+}
+
+}  // namespace wearstep::cli
