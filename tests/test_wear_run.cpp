@@ -120,3 +120,15 @@ TEST_CASE("mini case, three short windows: volume falls, meshes validate, tips w
     }
   }
 }
+
+TEST_CASE("a worn mesh that fails a check is saved beside the output, never as a checkpoint", "[run][wear]") {
+  // A mass-balance tolerance no real erosion meets (face offsetting is exact only to second order).
+  REQUIRE(run_cli("init " + tiny() + " -o " + scratch("b0.h5") + " --set wear.mass_balance_tolerance=1e-9 --quiet")
+              .exit_code == 0);
+  const Run r = run_cli("step " + scratch("b0.h5") + " -o " + scratch("b1.h5") + " --quiet");
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::Matchers::Contains("mass balance") && Catch::Matchers::Contains("b1.h5.rejected.obj"));
+  CHECK_FALSE(fs::exists(scratch("b1.h5")));
+  CHECK(fs::exists(scratch("b1.h5.rejected.obj")));
+}
