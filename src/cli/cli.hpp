@@ -1,6 +1,8 @@
 #pragma once
 // Shared pieces of the command line: subcommand entry points, progress display, provenance.
+#include <boost/program_options/options_description.hpp>
 #include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +48,12 @@ class ProgressPrinter {
   std::string phase_;
   bool open_line_ = false;
 };
+
+// Parses a subcommand's arguments: `opts` plus one positional argument stored in `positional`.
+// Returns an exit code when the command is done (--help printed, or a usage error reported),
+// nothing when it should go on.
+std::optional<int> parse_subcommand(const char* name, const std::vector<std::string>& args,
+                                    const boost::program_options::options_description& opts, std::string& positional);
 
 void set_threads(int threads);       // 0: OpenMP default
 int current_threads();

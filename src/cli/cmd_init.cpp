@@ -34,24 +34,7 @@ int cmd_init(const std::vector<std::string>& args) {
       "force", po::bool_switch(&force), "overwrite OUT.h5 if it exists")(
       "quiet,q", po::bool_switch(&quiet), "no progress output")(
       "keys", po::bool_switch(&show_keys), "list every case key with unit, default and meaning");
-  po::options_description hidden;
-  hidden.add_options()("case", po::value(&case_path));
-  po::options_description all;
-  all.add(opts).add(hidden);
-  po::positional_options_description pos;
-  pos.add("case", 1);
-  try {
-    po::variables_map vm;
-    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::fprintf(stderr, "wearstep init: %s (see wearstep init --help)\n", e.what());
-    return exit_usage;
-  }
-  if (help) {
-    std::cout << opts << "\n";
-    return exit_ok;
-  }
+  if (const auto done = parse_subcommand("init", args, opts, case_path)) return *done;
   if (show_keys) {
     std::cout << case_schema_help();
     return exit_ok;

@@ -269,24 +269,7 @@ int cmd_inspect(const std::vector<std::string>& args) {
       "JSON object (documented in docs/inspect-json.md).\n\nOptions");
   opts.add_options()("help,h", po::bool_switch(&help), "show this help")("json", po::bool_switch(&json),
                                                                           "machine-readable output");
-  po::options_description hidden;
-  hidden.add_options()("file", po::value(&path));
-  po::options_description all;
-  all.add(opts).add(hidden);
-  po::positional_options_description pos;
-  pos.add("file", 1);
-  try {
-    po::variables_map vm;
-    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::fprintf(stderr, "wearstep inspect: %s (see wearstep inspect --help)\n", e.what());
-    return exit_usage;
-  }
-  if (help) {
-    std::cout << opts << "\n";
-    return exit_ok;
-  }
+  if (const auto done = parse_subcommand("inspect", args, opts, path)) return *done;
   if (path.empty()) {
     std::fprintf(stderr, "wearstep inspect: need a checkpoint file (see wearstep inspect --help)\n");
     return exit_usage;

@@ -33,24 +33,7 @@ int cmd_run(const std::vector<std::string>& args) {
       "threads", po::value(&threads), "OpenMP threads (default: all cores)")(
       "force", po::bool_switch(&force), "overwrite checkpoints that exist")(
       "quiet,q", po::bool_switch(&quiet), "no progress output inside each window");
-  po::options_description hidden;
-  hidden.add_options()("input", po::value(&in_path));
-  po::options_description all;
-  all.add(opts).add(hidden);
-  po::positional_options_description pos;
-  pos.add("input", 1);
-  try {
-    po::variables_map vm;
-    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::fprintf(stderr, "wearstep run: %s (see wearstep run --help)\n", e.what());
-    return exit_usage;
-  }
-  if (help) {
-    std::cout << opts << "\n";
-    return exit_ok;
-  }
+  if (const auto done = parse_subcommand("run", args, opts, in_path)) return *done;
   if (in_path.empty() || dir.empty() || steps < 1) {
     std::fprintf(stderr, "wearstep run: need an input checkpoint, --steps N >= 1 and --dir DIR (see wearstep run --help)\n");
     return exit_usage;

@@ -43,24 +43,7 @@ int cmd_step(const std::vector<std::string>& args) {
       "threads", po::value(&threads), "OpenMP threads (default: all cores)")(
       "force", po::bool_switch(&force), "overwrite OUT.h5 if it exists")(
       "quiet,q", po::bool_switch(&quiet), "no progress output");
-  po::options_description hidden;
-  hidden.add_options()("input", po::value(&in_path));
-  po::options_description all;
-  all.add(opts).add(hidden);
-  po::positional_options_description pos;
-  pos.add("input", 1);
-  try {
-    po::variables_map vm;
-    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::fprintf(stderr, "wearstep step: %s (see wearstep step --help)\n", e.what());
-    return exit_usage;
-  }
-  if (help) {
-    std::cout << opts << "\n";
-    return exit_ok;
-  }
+  if (const auto done = parse_subcommand("step", args, opts, in_path)) return *done;
   if (in_path.empty() || out_path.empty()) {
     std::fprintf(stderr, "wearstep step: need an input checkpoint and -o OUT.h5 (see wearstep step --help)\n");
     return exit_usage;

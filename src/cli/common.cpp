@@ -7,6 +7,9 @@
 #include <cstring>
 #include <ctime>
 
+#include <boost/program_options.hpp>
+#include <iostream>
+
 #include "cli.hpp"
 
 namespace wearstep::cli {
@@ -62,6 +65,30 @@ void ProgressPrinter::operator()(const Progress& p) {
 void ProgressPrinter::finish() {
   if (open_line_) std::fprintf(stderr, "\n");
   open_line_ = false;
+}
+
+std::optional<int> parse_subcommand(const char* name, const std::vector<std::string>& args,
+                                    const boost::program_options::options_description& opts, std::string& positional) {
+  namespace po = boost::program_options;
+  po::options_description hidden;
+  hidden.add_options()("positional", po::value(&positional));
+  po::options_description all;
+  all.add(opts).add(hidden);
+  po::positional_options_description pos;
+  pos.add("positional", 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::fprintf(stderr, "wearstep %s: %s (see wearstep %s --help)\n", name, e.what(), name);
+    return exit_usage;
+  }
+  if (vm.count("help") && vm["help"].as<bool>()) {
+    std::cout << opts << "\n";
+    return exit_ok;
+  }
+  return std::nullopt;
 }
 
 void set_threads(int threads) {
