@@ -20,6 +20,8 @@ int cmd_init(const std::vector<std::string>& args);
 int cmd_step(const std::vector<std::string>& args);
 int cmd_inspect(const std::vector<std::string>& args);
 int cmd_run(const std::vector<std::string>& args);
+int cmd_fork(const std::vector<std::string>& args);
+int cmd_diff(const std::vector<std::string>& args);
 
 // What `step` and `run` ask of one advance.
 struct StepRequest {
@@ -54,6 +56,10 @@ class ProgressPrinter {
 // nothing when it should go on.
 std::optional<int> parse_subcommand(const char* name, const std::vector<std::string>& args,
                                     const boost::program_options::options_description& opts, std::string& positional);
+// The same with any number of positional arguments.
+std::optional<int> parse_subcommand(const char* name, const std::vector<std::string>& args,
+                                    const boost::program_options::options_description& opts,
+                                    std::vector<std::string>& positionals);
 
 void set_threads(int threads);       // 0: OpenMP default
 int current_threads();

@@ -191,6 +191,13 @@ void print_text(const Summary& m, const State& s) {
   const auto& p = s.provenance;
   std::printf("content hash    %s\n", m.content_hash.c_str());
   std::printf("parent          %s\n", p.parent_hash.empty() ? "(none: made by init)" : p.parent_hash.c_str());
+  if (!p.lineage.empty()) {
+    std::printf("lineage         back to step 0, oldest first (content hash, command):\n");
+    std::istringstream in(p.lineage);
+    std::string line;
+    while (std::getline(in, line))
+      if (!line.empty()) std::printf("                %s\n", line.c_str());
+  }
   std::printf("made by         %s\n", p.command.c_str());
   std::printf("                wearstep %s, %d threads, %s wall, %s on %s\n", p.code_version.c_str(), p.threads,
               format_duration(p.wall_time_s).c_str(), p.created_utc.c_str(), p.host.c_str());
@@ -248,7 +255,20 @@ void print_json(const Summary& m, const State& s) {
   o << (m.hottest.empty() ? "],\n" : "\n  ],\n");
   o << "  \"content_hash\": \"" << m.content_hash << "\",\n";
   o << "  \"lineage\": {\"parent_hash\": " << (p.parent_hash.empty() ? std::string("null") : "\"" + p.parent_hash + "\"")
-    << "},\n";
+    << ", \"chain\": [";
+  {
+    std::istringstream in(p.lineage);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const auto space = line.find(' ');
+      o << (first ? "" : ", ") << "{\"content_hash\": \"" << line.substr(0, space) << "\", \"command\": \""
+        << json_escape(space == std::string::npos ? "" : line.substr(space + 1)) << "\"}";
+      first = false;
+    }
+  }
+  o << "]},\n";
   o << "  \"provenance\": {\"code_version\": \"" << json_escape(p.code_version) << "\", \"threads\": " << p.threads
     << ", \"wall_time_s\": " << num(p.wall_time_s) << ", \"host\": \"" << json_escape(p.host) << "\", \"created_utc\": \""
     << json_escape(p.created_utc) << "\", \"command\": \"" << json_escape(p.command) << "\"}\n";

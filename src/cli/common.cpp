@@ -68,14 +68,15 @@ void ProgressPrinter::finish() {
 }
 
 std::optional<int> parse_subcommand(const char* name, const std::vector<std::string>& args,
-                                    const boost::program_options::options_description& opts, std::string& positional) {
+                                    const boost::program_options::options_description& opts,
+                                    std::vector<std::string>& positionals) {
   namespace po = boost::program_options;
   po::options_description hidden;
-  hidden.add_options()("positional", po::value(&positional));
+  hidden.add_options()("positional", po::value(&positionals));
   po::options_description all;
   all.add(opts).add(hidden);
   po::positional_options_description pos;
-  pos.add("positional", 1);
+  pos.add("positional", -1);
   po::variables_map vm;
   try {
     po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
@@ -88,6 +89,19 @@ std::optional<int> parse_subcommand(const char* name, const std::vector<std::str
     std::cout << opts << "\n";
     return exit_ok;
   }
+  return std::nullopt;
+}
+
+std::optional<int> parse_subcommand(const char* name, const std::vector<std::string>& args,
+                                    const boost::program_options::options_description& opts, std::string& positional) {
+  std::vector<std::string> positionals;
+  if (auto done = parse_subcommand(name, args, opts, positionals)) return done;
+  if (positionals.size() > 1) {
+    std::fprintf(stderr, "wearstep %s: unexpected argument '%s' (see wearstep %s --help)\n", name,
+                 positionals[1].c_str(), name);
+    return exit_usage;
+  }
+  if (!positionals.empty()) positional = positionals[0];
   return std::nullopt;
 }
 

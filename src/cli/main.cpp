@@ -19,6 +19,8 @@ const char* usage =
     "  wearstep step IN.h5 -o OUT.h5                             simulate one window, tally, erode the blade\n"
     "  wearstep run IN.h5 --steps 8 --dir DIR                    a lifespan: eight steps, one checkpoint each\n"
     "  wearstep inspect FILE.h5 [--json]                         summarise a checkpoint\n"
+    "  wearstep fork IN.h5 -o OUT.h5 --set k=v [--seed S]        branch a run with changed parameters\n"
+    "  wearstep diff A.h5 B.h5 [--json] [--tol X]                what differs between two checkpoints\n"
     "\n"
     "Each subcommand has its own --help. Cases live in cases/*.ini; every key is documented there\n"
     "and can be overridden with --set section.key=value.\n"
@@ -59,7 +61,9 @@ int main(int argc, char** argv) {
   if (sub == "step") return cmd_step(args);
   if (sub == "inspect") return cmd_inspect(args);
   if (sub == "run") return cmd_run(args);
-  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step, run or inspect; see wearstep --help)\n",
+  if (sub == "fork") return cmd_fork(args);
+  if (sub == "diff") return cmd_diff(args);
+  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step, run, inspect, fork or diff; see wearstep --help)\n",
                sub.c_str());
   return exit_usage;
 }

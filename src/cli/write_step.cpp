@@ -16,6 +16,7 @@ namespace wearstep::cli {
 void advance_and_write(const Case& c, State& s, const StepRequest& req) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string parent = state_content_hash(s);
+  const std::string lineage = s.provenance.lineage + parent + " " + s.provenance.command + "\n";
   ProgressPrinter printer(req.quiet);
   WindowOptions opt;
   opt.until_fraction = req.until;
@@ -33,6 +34,7 @@ void advance_and_write(const Case& c, State& s, const StepRequest& req) {
   printer.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.provenance = make_provenance(req.command, wall, parent);
+  s.provenance.lineage = lineage;
   if (const auto dir = std::filesystem::path(req.out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
   write_checkpoint(req.out_path, s, req.force);
 

@@ -251,6 +251,7 @@ void walk_provenance(S& s, V& v) {
   v.text("/provenance/host", p.host);
   v.text("/provenance/created_utc", p.created_utc);
   v.text("/provenance/command", p.command);
+  v.text("/provenance/lineage", p.lineage);
 }
 
 // Row counts by tag, with the array that defined each (for the message).

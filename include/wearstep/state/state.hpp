@@ -118,6 +118,9 @@ struct Provenance {
   std::string host;
   std::string created_utc;
   std::string command;                 // the command line that produced the file
+  // Ancestors back to step 0, oldest first, one line each: "<content hash> <command>".
+  // The parent is the last line.
+  std::string lineage;
 };
 
 struct State {

@@ -1,0 +1,281 @@
+// wearstep diff A.h5 B.h5 [--json] [--tol X]: what differs between two checkpoints.
+#include <algorithm>
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "cli.hpp"
+#include "wearstep/core/error.hpp"
+#include "wearstep/geometry/blade_mesh.hpp"
+#include "wearstep/io/checkpoint.hpp"
+#include "wearstep/wear/validate.hpp"
+
+namespace po = boost::program_options;
+
+namespace wearstep::cli {
+
+namespace {
+
+constexpr int exit_different = 1, exit_error = 2;
+
+std::map<std::string, std::string> case_keys(const std::string& text) {
+  std::map<std::string, std::string> keys;
+  std::istringstream in(text);
+  std::string line, section;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line.front() == '[' && line.back() == ']') {
+      section = line.substr(1, line.size() - 2);
+      continue;
+    }
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    auto trim = [](std::string s) {
+      s.erase(0, s.find_first_not_of(" \t"));
+      s.erase(s.find_last_not_of(" \t") + 1);
+      return s;
+    };
+    keys[section + "." + trim(line.substr(0, eq))] = trim(line.substr(eq + 1));
+  }
+  return keys;
+}
+
+std::vector<std::string> ancestors(const Provenance& p) {
+  std::vector<std::string> hashes;
+  std::istringstream in(p.lineage);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) hashes.push_back(line.substr(0, line.find(' ')));
+  return hashes;
+}
+
+double max_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double m = 0.0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) m = std::max(m, (a[i] - b[i]).norm());
+  return m;
+}
+
+struct Report {
+  std::string hash_a, hash_b, relation, common_ancestor;
+  std::vector<std::string> case_changes;  // "key: a -> b"
+  bool same_particles = false;
+  std::size_t particles_a = 0, particles_b = 0;
+  double dx = 0, dv = 0, dw = 0;
+  std::size_t pairs_a = 0, pairs_b = 0, pairs_common = 0, walls_a = 0, walls_b = 0;
+  double dxi = 0;
+  bool same_triangles = false;
+  double tally_max = 0, tally_mean = 0, tally_corr = NAN, tally_max_a = 0;
+  double volume_a = 0, volume_b = 0, hausdorff = NAN, max_vertex_move = NAN;
+  std::int64_t step_a = 0, step_b = 0;
+  double progress_a = 0, progress_b = 0;
+  std::vector<std::string> changed_groups;
+};
+
+Report compare(const State& a, const State& b) {
+  Report r;
+  r.hash_a = state_content_hash(a);
+  r.hash_b = state_content_hash(b);
+  // Lineage relation, from the recorded ancestors.
+  const auto anc_a = ancestors(a.provenance), anc_b = ancestors(b.provenance);
+  const std::set<std::string> set_a(anc_a.begin(), anc_a.end()), set_b(anc_b.begin(), anc_b.end());
+  if (r.hash_a == r.hash_b) r.relation = "same state";
+  else if (set_b.count(r.hash_a)) r.relation = "B descends from A";
+  else if (set_a.count(r.hash_b)) r.relation = "A descends from B";
+  else {
+    for (auto it = anc_a.rbegin(); it != anc_a.rend(); ++it)
+      if (set_b.count(*it)) {
+        r.common_ancestor = *it;
+        break;
+      }
+    r.relation = r.common_ancestor.empty() ? "unrelated" : "common ancestor";
+  }
+  // Case.
+  const auto ka = case_keys(a.case_text), kb = case_keys(b.case_text);
+  std::set<std::string> keys;
+  for (const auto& [k, v] : ka) keys.insert(k);
+  for (const auto& [k, v] : kb) keys.insert(k);
+  for (const auto& k : keys) {
+    const auto ia = ka.find(k), ib = kb.find(k);
+    const std::string va = ia == ka.end() ? "(absent)" : ia->second, vb = ib == kb.end() ? "(absent)" : ib->second;
+    if (va != vb) r.case_changes.push_back(k + ": " + va + " -> " + vb);
+  }
+  // Particles, where the ids match.
+  r.particles_a = a.particles.size();
+  r.particles_b = b.particles.size();
+  r.same_particles = a.particles.id == b.particles.id;
+  if (r.same_particles) {
+    r.dx = max_diff(a.particles.x_m, b.particles.x_m);
+    r.dv = max_diff(a.particles.v_m_s, b.particles.v_m_s);
+    r.dw = max_diff(a.particles.omega_rad_s, b.particles.omega_rad_s);
+  }
+  // Contact histories: pairs matched by ids.
+  r.pairs_a = a.pair_history.size();
+  r.pairs_b = b.pair_history.size();
+  r.walls_a = a.wall_history.size();
+  r.walls_b = b.wall_history.size();
+  for (std::size_t i = 0, j = 0; i < r.pairs_a && j < r.pairs_b;) {
+    const auto ka2 = std::make_pair(a.pair_history.id_a[i], a.pair_history.id_b[i]);
+    const auto kb2 = std::make_pair(b.pair_history.id_a[j], b.pair_history.id_b[j]);
+    if (ka2 < kb2) ++i;
+    else if (kb2 < ka2) ++j;
+    else {
+      ++r.pairs_common;
+      r.dxi = std::max(r.dxi, (a.pair_history.xi_m[i] - b.pair_history.xi_m[j]).norm());
+      ++i;
+      ++j;
+    }
+  }
+  // Tallies (shear energy per triangle).
+  const auto& ea = a.tally.shear_energy_J;
+  const auto& eb = b.tally.shear_energy_J;
+  r.same_triangles = a.blade.F.rows() == b.blade.F.rows() && a.blade.F == b.blade.F;
+  if (r.same_triangles && ea.size() == eb.size() && !ea.empty()) {
+    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+    const double n = static_cast<double>(ea.size());
+    for (std::size_t f = 0; f < ea.size(); ++f) {
+      const double d = std::abs(ea[f] - eb[f]);
+      r.tally_max = std::max(r.tally_max, d);
+      r.tally_mean += d / n;
+      r.tally_max_a = std::max(r.tally_max_a, ea[f]);
+      sa += ea[f];
+      sb += eb[f];
+      saa += ea[f] * ea[f];
+      sbb += eb[f] * eb[f];
+      sab += ea[f] * eb[f];
+    }
+    const double cov = sab / n - sa * sb / (n * n);
+    const double va = saa / n - sa * sa / (n * n), vb = sbb / n - sb * sb / (n * n);
+    if (va > 0 && vb > 0) r.tally_corr = cov / std::sqrt(va * vb);
+  }
+  // Blade geometry.
+  r.volume_a = mesh_volume_m3(a.blade.V_m, a.blade.F);
+  r.volume_b = mesh_volume_m3(b.blade.V_m, b.blade.F);
+  if (r.same_triangles && a.blade.V_m.rows() == b.blade.V_m.rows()) {
+    r.max_vertex_move = 0.0;
+    for (Eigen::Index v = 0; v < a.blade.V_m.rows(); ++v)
+      r.max_vertex_move = std::max(r.max_vertex_move, (a.blade.V_m.row(v) - b.blade.V_m.row(v)).norm());
+  }
+  if (r.max_vertex_move != 0.0) {
+    r.hausdorff = hausdorff_distance_m(a.blade.V_m, a.blade.F, b.blade.V_m, b.blade.F, 1e-7);
+  } else {
+    r.hausdorff = 0.0;
+  }
+  r.step_a = a.clock.step_index;
+  r.step_b = b.clock.step_index;
+  r.progress_a = a.clock.window_steps_total ? double(a.clock.window_steps_done) / a.clock.window_steps_total : 0.0;
+  r.progress_b = b.clock.window_steps_total ? double(b.clock.window_steps_done) / b.clock.window_steps_total : 0.0;
+  return r;
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::string quoted(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+
+}  // namespace
+
+int cmd_diff(const std::vector<std::string>& args) {
+  std::vector<std::string> files;
+  double tol = 0.0;
+  bool json = false, help = false;
+  po::options_description opts(
+      "wearstep diff A.h5 B.h5 [--json] [--tol X]\n\n"
+      "Says what differs between two checkpoints: case keys, how they are related (same state,\n"
+      "one descends from the other, a common ancestor, unrelated), particles (largest |dx|, |dv|,\n"
+      "|d omega| where ids match), contact histories, tallies (largest and mean per-triangle\n"
+      "difference of the shear energy, correlation) and blade geometry (volume, Hausdorff\n"
+      "distance with CGAL, largest vertex displacement where the meshes share triangles).\n"
+      "Exit 0: equal (by default bit for bit: equal content hashes; with --tol X every compared\n"
+      "difference, in SI units, is at most X and the cases are equal), 1: different, 2: error.\n"
+      "Provenance (who, when, how fast) never counts. --json: docs/diff-json.md.\n\nOptions");
+  opts.add_options()("help,h", po::bool_switch(&help), "show this help")(
+      "json", po::bool_switch(&json), "machine-readable output")(
+      "tol", po::value(&tol), "absolute tolerance for numeric differences (default 0: bit-identical)");
+  if (const auto done = parse_subcommand("diff", args, opts, files)) return *done == exit_usage ? exit_error : *done;
+  if (files.size() != 2) {
+    std::fprintf(stderr, "wearstep diff: need two checkpoints (see wearstep diff --help)\n");
+    return exit_error;
+  }
+  try {
+    const State a = read_checkpoint(files[0]), b = read_checkpoint(files[1]);
+    const Report r = compare(a, b);
+    std::vector<std::string> groups;
+    const bool exact = tol == 0.0;
+    if (!r.case_changes.empty()) groups.push_back("case");
+    if (r.step_a != r.step_b || r.progress_a != r.progress_b || a.clock.time_s != b.clock.time_s) groups.push_back("run");
+    if (!r.same_particles || (exact ? (r.dx > 0 || r.dv > 0 || r.dw > 0) : (r.dx > tol || r.dv > tol || r.dw > tol)))
+      groups.push_back("particles");
+    if (r.pairs_a != r.pairs_b || r.pairs_common != r.pairs_a || r.walls_a != r.walls_b || (exact ? r.dxi > 0 : r.dxi > tol))
+      groups.push_back("contacts");
+    if (!r.same_triangles || (exact ? r.tally_max > 0 : r.tally_max > tol)) groups.push_back("tally");
+    if (!r.same_triangles || !(exact ? r.max_vertex_move == 0.0 : r.max_vertex_move <= tol)) groups.push_back("blade");
+    const bool equal = exact ? r.hash_a == r.hash_b : groups.empty();
+    if (exact && !equal && groups.empty()) groups.push_back("other state (wear history, series or clock)");
+    if (json) {
+      std::ostringstream o;
+      o << "{\n  \"schema\": \"wearstep-diff\",\n  \"schema_version\": 1,\n";
+      o << "  \"a\": " << quoted(files[0]) << ",\n  \"b\": " << quoted(files[1]) << ",\n";
+      o << "  \"equal\": " << (equal ? "true" : "false") << ",\n  \"tolerance\": " << num(tol) << ",\n";
+      o << "  \"changed_groups\": [";
+      for (std::size_t i = 0; i < groups.size(); ++i) o << (i ? ", " : "") << quoted(groups[i]);
+      o << "],\n  \"content_hash\": {\"a\": " << quoted(r.hash_a) << ", \"b\": " << quoted(r.hash_b) << "},\n";
+      o << "  \"relation\": " << quoted(r.relation) << ",\n  \"common_ancestor\": "
+        << (r.common_ancestor.empty() ? std::string("null") : quoted(r.common_ancestor)) << ",\n";
+      o << "  \"case_changes\": [";
+      for (std::size_t i = 0; i < r.case_changes.size(); ++i) o << (i ? ", " : "") << quoted(r.case_changes[i]);
+      o << "],\n  \"run\": {\"step\": [" << r.step_a << ", " << r.step_b << "], \"window_fraction\": [" << num(r.progress_a)
+        << ", " << num(r.progress_b) << "]},\n";
+      o << "  \"particles\": {\"count\": [" << r.particles_a << ", " << r.particles_b << "], \"ids_match\": "
+        << (r.same_particles ? "true" : "false") << ", \"max_dx_m\": " << num(r.dx) << ", \"max_dv_m_s\": " << num(r.dv)
+        << ", \"max_domega_rad_s\": " << num(r.dw) << "},\n";
+      o << "  \"contacts\": {\"pairs\": [" << r.pairs_a << ", " << r.pairs_b << "], \"pairs_in_both\": " << r.pairs_common
+        << ", \"walls\": [" << r.walls_a << ", " << r.walls_b << "], \"max_dxi_m\": " << num(r.dxi) << "},\n";
+      o << "  \"tally\": {\"same_triangles\": " << (r.same_triangles ? "true" : "false") << ", \"max_abs_diff_J\": "
+        << num(r.tally_max) << ", \"mean_abs_diff_J\": " << num(r.tally_mean) << ", \"correlation\": " << num(r.tally_corr)
+        << "},\n";
+      o << "  \"blade\": {\"volume_m3\": [" << num(r.volume_a) << ", " << num(r.volume_b) << "], \"hausdorff_m\": "
+        << num(r.hausdorff) << ", \"max_vertex_displacement_m\": " << num(r.max_vertex_move) << "}\n}\n";
+      std::fputs(o.str().c_str(), stdout);
+    } else {
+      std::printf("%s\n", equal ? "equal" : "different");
+      std::printf("relation    %s%s\n", r.relation.c_str(), r.common_ancestor.empty() ? "" : (" " + r.common_ancestor).c_str());
+      std::printf("changed     %s\n", groups.empty() ? "nothing" : "");
+      for (const auto& g : groups) std::printf("            %s\n", g.c_str());
+      for (const auto& c : r.case_changes) std::printf("case        %s\n", c.c_str());
+      std::printf("run         step %lld / %lld, window %.1f%% / %.1f%%\n", (long long)r.step_a, (long long)r.step_b,
+                  100 * r.progress_a, 100 * r.progress_b);
+      if (r.same_particles)
+        std::printf("particles   max |dx| %.4g m, |dv| %.4g m/s, |d omega| %.4g rad/s\n", r.dx, r.dv, r.dw);
+      else
+        std::printf("particles   %zu vs %zu, ids differ\n", r.particles_a, r.particles_b);
+      std::printf("contacts    %zu vs %zu pair springs (%zu in both, max |d xi| %.4g m), %zu vs %zu wall springs\n",
+                  r.pairs_a, r.pairs_b, r.pairs_common, r.dxi, r.walls_a, r.walls_b);
+      if (r.same_triangles)
+        std::printf("tally       shear energy per triangle: max |diff| %.4g J (largest value %.4g J), mean %.4g J, "
+                    "correlation %.4f\n", r.tally_max, r.tally_max_a, r.tally_mean, r.tally_corr);
+      std::printf("blade       volume %.6g vs %.6g mm^3, Hausdorff %.4g mm, max vertex displacement %.4g mm\n",
+                  r.volume_a * 1e9, r.volume_b * 1e9, r.hausdorff * 1e3, r.max_vertex_move * 1e3);
+    }
+    return equal ? exit_ok : exit_different;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "wearstep diff: %s\n", e.what());
+    return exit_error;
+  }
+}
+
+}  // namespace wearstep::cli

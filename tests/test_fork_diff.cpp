@@ -1,0 +1,81 @@
+// fork and diff through the command line.
+#include <catch2/catch.hpp>
+#include <filesystem>
+
+#include "cli_fixture.hpp"
+#include "wearstep/io/case.hpp"
+#include "wearstep/io/checkpoint.hpp"
+
+using namespace wearstep;
+using namespace wearstep::test;
+
+namespace {
+
+std::string tiny() { return source_path("tests/cases/tiny.ini"); }
+
+// Step 0 and step 1 of the tiny case, made once per test process.
+void make_base() {
+  static bool done = false;
+  if (done) return;
+  REQUIRE(run_cli("init " + tiny() + " -o " + scratch("f0.h5") + " --quiet").exit_code == 0);
+  REQUIRE(run_cli("step " + scratch("f0.h5") + " -o " + scratch("f1.h5") + " --quiet").exit_code == 0);
+  done = true;
+}
+
+}  // namespace
+
+TEST_CASE("fork with a change gives a different future; fork without one gives the same bits", "[run][fork]") {
+  make_base();
+  REQUIRE(run_cli("fork " + scratch("f0.h5") + " -o " + scratch("same.h5")).exit_code == 0);
+  REQUIRE(run_cli("step " + scratch("same.h5") + " -o " + scratch("same1.h5") + " --quiet").exit_code == 0);
+  CHECK(state_content_hash(read_checkpoint(scratch("same1.h5"))) == state_content_hash(read_checkpoint(scratch("f1.h5"))));
+
+  const Run f = run_cli("fork " + scratch("f0.h5") + " -o " + scratch("mu.h5") + " --set contact.friction=0.2");
+  INFO(f.output);
+  REQUIRE(f.exit_code == 0);
+  const State forked = read_checkpoint(scratch("mu.h5"));
+  CHECK(parse_case_text(forked.case_text, "fork").contact.friction == 0.2);
+  CHECK(forked.provenance.parent_hash == state_content_hash(read_checkpoint(scratch("f0.h5"))));
+  CHECK_THAT(forked.provenance.lineage, Catch::Matchers::Contains(forked.provenance.parent_hash));
+  REQUIRE(run_cli("step " + scratch("mu.h5") + " -o " + scratch("mu1.h5") + " --quiet").exit_code == 0);
+  const State a = read_checkpoint(scratch("mu1.h5")), b = read_checkpoint(scratch("f1.h5"));
+  CHECK(state_content_hash(a) != state_content_hash(b));
+  CHECK(a.particles.x_m != b.particles.x_m);
+  // inspect prints the chain back to step 0.
+  const Run i = run_cli("inspect " + scratch("mu1.h5"));
+  CHECK_THAT(i.output, Catch::Matchers::Contains("lineage") && Catch::Matchers::Contains(forked.provenance.parent_hash) &&
+                           Catch::Matchers::Contains("contact.friction=0.2"));
+}
+
+TEST_CASE("fork refuses keys that need a new init, and seeds reproducibly", "[run][fork]") {
+  make_base();
+  const Run r = run_cli("fork " + scratch("f1.h5") + " -o " + scratch("never.h5") + " --set particles.count=10");
+  CHECK(r.exit_code != 0);
+  CHECK_THAT(r.output, Catch::Matchers::Contains("particles.count") && Catch::Matchers::Contains("init"));
+  CHECK_FALSE(std::filesystem::exists(scratch("never.h5")));
+  REQUIRE(run_cli("fork " + scratch("f1.h5") + " -o " + scratch("s7a.h5") + " --seed 7").exit_code == 0);
+  REQUIRE(run_cli("fork " + scratch("f1.h5") + " -o " + scratch("s7b.h5") + " --seed 7").exit_code == 0);
+  REQUIRE(run_cli("fork " + scratch("f1.h5") + " -o " + scratch("s8.h5") + " --seed 8").exit_code == 0);
+  const std::string h7 = state_content_hash(read_checkpoint(scratch("s7a.h5")));
+  CHECK(h7 == state_content_hash(read_checkpoint(scratch("s7b.h5"))));
+  CHECK(h7 != state_content_hash(read_checkpoint(scratch("s8.h5"))));
+  CHECK(h7 != state_content_hash(read_checkpoint(scratch("f1.h5"))));
+}
+
+TEST_CASE("diff: itself 0, its successor 1 with the changed groups, a non-checkpoint 2", "[run][diff]") {
+  make_base();
+  const Run same = run_cli("diff " + scratch("f1.h5") + " " + scratch("f1.h5"));
+  CHECK(same.exit_code == 0);
+  CHECK_THAT(same.output, Catch::Matchers::StartsWith("equal"));
+  const Run next = run_cli("diff " + scratch("f0.h5") + " " + scratch("f1.h5"));
+  INFO(next.output);
+  CHECK(next.exit_code == 1);
+  CHECK_THAT(next.output, Catch::Matchers::Contains("B descends from A") && Catch::Matchers::Contains("particles") &&
+                              Catch::Matchers::Contains("tally") && Catch::Matchers::Contains("blade"));
+  const Run j = run_cli("diff " + scratch("f0.h5") + " " + scratch("f1.h5") + " --json");
+  CHECK(j.exit_code == 1);
+  CHECK_THAT(j.output, Catch::Matchers::Contains("\"equal\": false") && Catch::Matchers::Contains("\"relation\": \"B descends from A\""));
+  const Run bad = run_cli("diff " + scratch("f0.h5") + " " + tiny());
+  CHECK(bad.exit_code == 2);
+  CHECK_THAT(bad.output, Catch::Matchers::Contains("tiny.ini"));
+}
