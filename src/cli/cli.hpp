@@ -22,6 +22,7 @@ int cmd_inspect(const std::vector<std::string>& args);
 int cmd_run(const std::vector<std::string>& args);
 int cmd_fork(const std::vector<std::string>& args);
 int cmd_diff(const std::vector<std::string>& args);
+int cmd_export(const std::vector<std::string>& args);
 
 // What `step` and `run` ask of one advance.
 struct StepRequest {

@@ -21,6 +21,7 @@ const char* usage =
     "  wearstep inspect FILE.h5 [--json]                         summarise a checkpoint\n"
     "  wearstep fork IN.h5 -o OUT.h5 --set k=v [--seed S]        branch a run with changed parameters\n"
     "  wearstep diff A.h5 B.h5 [--json] [--tol X]                what differs between two checkpoints\n"
+    "  wearstep export FILE.h5 -o DIR [--format vtk|xdmf]        the state for ParaView\n"
     "\n"
     "Each subcommand has its own --help. Cases live in cases/*.ini; every key is documented there\n"
     "and can be overridden with --set section.key=value.\n"
@@ -63,7 +64,8 @@ int main(int argc, char** argv) {
   if (sub == "run") return cmd_run(args);
   if (sub == "fork") return cmd_fork(args);
   if (sub == "diff") return cmd_diff(args);
-  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step, run, inspect, fork or diff; see wearstep --help)\n",
+  if (sub == "export") return cmd_export(args);
+  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step, run, inspect, fork, diff or export; see wearstep --help)\n",
                sub.c_str());
   return exit_usage;
 }
