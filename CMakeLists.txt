@@ -63,4 +63,8 @@ if(WEARSTEP_BUILD_TESTS)
   # never share the 2 cores; threads wait passively so a loaded machine cannot stall them.
   catch_discover_tests(wearstep_tests TEST_SPEC "~[run]" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
   catch_discover_tests(wearstep_tests TEST_SPEC "[run]" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive" RUN_SERIAL TRUE)
+  # The pictures (tools/plots.py, Debian's python3-matplotlib and python3-h5py) on a tiny run.
+  add_test(NAME plots COMMAND bash ${PROJECT_SOURCE_DIR}/tests/test_plots.sh $<TARGET_FILE:wearstep>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(plots PROPERTIES RUN_SERIAL TRUE ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endif()

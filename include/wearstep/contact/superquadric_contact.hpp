@@ -1,0 +1,165 @@
+#pragma once
+// Contact geometry of super-quadric particles: against another super-quadric, a plane, the inner
+// wall of a vertical cylinder, a triangle and a triangle mesh. Pure functions: no state, no
+// allocation; what the fast method wants to reuse next step comes back in ShapeContact::warm_start
+// for the caller to store with the contact history.
+//
+// Overlap definition (pairs, triangles): the penetration depth, i.e. the minimum translation
+// distance. With the world support function H_X(u) = max over X of u . p,
+//     delta = min over unit n of f(n),   f(n) = H_A(-n) + H_B(n),
+// and the minimiser n is the contact normal (unit, from B towards A: moving A by delta n makes
+// the two just touch). f(n) is the overlap of the two shapes' extents along n, so min f > 0 means
+// touching and -min f is the Euclidean gap otherwise (separating axis theorem). At the minimum the
+// deepest points pA (of A, in -n) and pB (of B, in +n) satisfy pB - pA = delta n; the contact point
+// is their midpoint. For spheres this is r_A + r_B - |x_A - x_B|, the centre line and the point in
+// the middle of the overlap, as in sphere_contact_point.
+//
+// Method (pairs): bounding spheres (of the boxes), then oriented boxes (15 separating axes),
+// reject cheaply; two spheres (m = 2, a = b = c) take the closed form. Then damped Newton on f
+// over the sphere of directions (exact gradient pB - pA and Hessian from the closed-form support
+// function, Armijo backtracking), started from the warm start, or without one from the best of
+// the centre line and the face normals of A and B nearest to it; it stops when the Newton
+// decrement (predicted remaining decrease of f) is below tolerance * L, L the smallest
+// half-extent of the two shapes. Any f(n) < 0 on the way proves separation and ends the call.
+// If Newton does not converge, the fallback is the expanding polytope algorithm (EPA) on the
+// Minkowski difference A - B, started from the support points along A's six axis directions and
+// expanded towards the origin until it holds it (or a support value below zero proves
+// separation), then refined until the support gap of its closest face is below
+// fallback_tolerance * L; its normal is then polished by Newton, kept when that converges lower.
+// Blocky bodies (m > 2): where a component of the direction vanishes in a body's frame (the
+// middle of a face) the support Hessian is infinite, f has a cusp ~|eps|^(m/(m-1)) and the
+// quadratic model overshoots it. Three measures: the Hessian is evaluated at |w_i|/h >= 1e-12
+// (finite; the decrement test then stays conservative: with the default tolerance the overlap
+// error it can hide is below 1e-10 L for 2.5 <= m <= 20); a step that fails and crosses such a
+// plane first tries the crossing point; and from a point on a plane, a jump to where the cusp
+// term balances the slope across it (closed form from the support function) replaces the slow
+// creep off it.
+#include <cstdint>
+#include <vector>
+
+#include "wearstep/core/types.hpp"
+#include "wearstep/geometry/closest_point.hpp"
+#include "wearstep/shape/superquadric.hpp"
+
+namespace wearstep {
+
+struct ShapeContact {
+  bool touching = false;
+  double overlap_m = 0.0;        // > 0 when touching; otherwise 0 (rejected early) or f at the last direction (<= 0)
+  Vec3 normal = Vec3::UnitZ();   // unit, from B (the other body or the wall) towards A
+  Vec3 point_m = Vec3::Zero();   // world: midway between the two deepest points
+  int iterations = 0;            // Newton iterations of the fast method
+  bool used_fallback = false;
+  bool failed = false;           // neither method met its tolerance; the best answer found is returned
+  double residual = 0.0;         // estimated overlap error / L (Newton decrement, or EPA support gap)
+  Vec3 warm_start = Vec3::Zero();  // normal in A's body frame; pass it back next step (zero: none)
+};
+
+struct ShapeContactOptions {
+  double tolerance = 1e-12;          // Newton decrement, relative to L
+  int max_iterations = 40;
+  double fallback_tolerance = 1e-10; // EPA support gap, relative to L
+  int max_fallback_iterations = 120;
+  double failure_residual = 1e-6;    // a result whose residual is above this is marked failed
+  bool polish_fallback = true;       // refine the fallback's normal by Newton (off: the polytope's answer)
+};
+
+// Per-window statistics. Integer sums and a max: merging in any order gives the same result.
+struct ContactCounters {
+  std::int64_t evaluated = 0;        // narrow-phase calls that got past the cheap rejection
+  std::int64_t touching = 0;
+  std::int64_t fast_iterations = 0;
+  std::int64_t fallbacks = 0;
+  std::int64_t failures = 0;
+  double worst_residual = 0.0;
+
+  void add(const ShapeContact& c);
+  void merge(const ContactCounters& o);
+  double mean_iterations() const { return evaluated > 0 ? double(fast_iterations) / double(evaluated) : 0.0; }
+  double fallback_rate() const { return evaluated > 0 ? double(fallbacks) / double(evaluated) : 0.0; }
+  double failure_rate() const { return evaluated > 0 ? double(failures) / double(evaluated) : 0.0; }
+};
+
+// Super-quadric A (centre xA, orientation qA: body to world) against super-quadric B.
+// warm_start: the previous step's ShapeContact::warm_start for this pair, or nullptr.
+// counters, if given, records the call when it reaches the narrow phase.
+ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, const Quat& qA,
+                                       const SuperQuadric& B, const Vec3& xB_m, const Quat& qB,
+                                       const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
+                                       ContactCounters* counters = nullptr);
+
+// Half-space wall {p : (p - plane_point) . n < 0}, n its outward unit normal (towards the
+// particle). Closed form: the deepest point is the support point in -n; overlap is its depth
+// below the plane, the normal is n, the point is midway between the deepest point and the plane.
+ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x_m, const Quat& q,
+                                        const Vec3& plane_point_m, const Vec3& plane_normal);
+
+// Inner wall of the cylinder of radius R about the z axis, the particle inside. Exact: the
+// overlap is the largest horizontal radius of the particle less R, i.e. max over azimuth phi of
+// H_A(u(phi)) - R, u(phi) = (cos phi, sin phi, 0), found by a scan and Brent's method over the
+// particle's angular width seen from the axis (to 1e-12 rad in phi, so the overlap is exact to
+// rounding for the maximum found). Normal -u(phi*) (radially inwards), point midway between the
+// deepest point and the wall along the radius. Where a flat face lies against the wall there are
+// two near-equal maxima (the ends of the face, since the wall curves towards them); the larger
+// one sampled is reported, so the point may swap ends as the particle turns.
+ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Vec3& x_m, const Quat& q,
+                                                 double bowl_radius_m);
+
+// Super-quadric against triangle (a, b, c), counter-clockwise seen from the front (the face of a
+// closed, outward-oriented mesh). Overlap as for pairs with B the triangle, searched feature by
+// feature over their normal cones:
+//  - front face: normal N, overlap the depth of the particle's deepest point in -N below the
+//    plane; taken, without looking further, whenever that point projects inside the triangle
+//    (then N is a local minimum of f; for a face of a mesh it is the contact wanted, and for an
+//    isolated triangle it is the penetration depth unless the overlap is so large that sliding
+//    off over an edge would be shorter);
+//  - edges: normals across the edge from N round to -N, a 1-D minimisation of f (scan and
+//    Brent's method, 1e-10 rad), kept if the particle's deepest point projects onto the segment
+//    and the minimum is not at N or -N (those belong to the faces);
+//  - vertices inside the particle: the vertex's depth (the pair method with B a point), kept if
+//    its normal lies in the vertex's normal cone;
+// and the least f among the kept ones is returned. An edge minimum with f <= 0 proves separation
+// (the edge is the triangle's support along its normals). feature, if given, receives which.
+ShapeContact superquadric_triangle_contact(const SuperQuadric& A, const Vec3& x_m, const Quat& q, const Vec3& a_m,
+                                           const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& options = {},
+                                           TriangleFeature* feature = nullptr);
+
+// Triangles around each vertex of a mesh (CSR), built once per mesh.
+struct MeshAdjacency {
+  std::vector<std::int32_t> vert_start;  // #V + 1
+  std::vector<std::int32_t> vert_tri;    // triangles around vertex v: vert_tri[vert_start[v] .. vert_start[v+1])
+};
+MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F);
+
+struct SuperquadricMeshContact {
+  std::int32_t triangle = -1;  // owner: lowest triangle index among the merged candidates
+  TriangleFeature feature = TriangleFeature::face;
+  ShapeContact contact;
+};
+
+// Super-quadric against a closed, outward-oriented triangle mesh, in the mesh's frame. The rule
+// mirrors SphereMeshContacts: a flat face made of many coplanar triangles gives one contact, a
+// genuine (convex) edge or corner one contact.
+//  1. Each candidate triangle (the list from a broad phase; nullptr = all triangles) whose box
+//     and plane come within the particle's bounding radius gives superquadric_triangle_contact,
+//     except that edges between coplanar triangles and vertices inside a flat region are not
+//     searched (a contact there is never genuine: it is a neighbour's face contact).
+//  2. A touching candidate is genuine only if its feature is also extreme for the mesh around it:
+//     no vertex w of a triangle sharing a vertex of the feature lies further along the normal,
+//     n . (w - v) <= 1e-7 |w - v|. (A fake edge between coplanar triangles fails this: the
+//     neighbour's far vertex lies further along the tilted normal.)
+//  3. Genuine candidates whose normals agree within 1e-6 rad and that either lie within 1e-6 of
+//     the bounding radius of each other or have features sharing a mesh vertex (a vertex on the
+//     edge that carries the contact) are merged. The same mesh feature seen from several
+//     triangles is owned by the lowest triangle index, with its values; between different
+//     features the deeper one speaks for the contact (within 1e-9 relative: face before edge
+//     before vertex, then the lower triangle).
+// Candidates are visited in the given order (pass them sorted, as the grid does, for results
+// that do not depend on the broad phase). Writes at most max_out contacts sorted by triangle and
+// returns their number; throws Error if more would be needed. No allocation.
+int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x_m, const Quat& q, const MatrixX3d& V,
+                               const MatrixX3i& F, const MeshAdjacency& adjacency, const std::int32_t* candidates,
+                               int n_candidates, SuperquadricMeshContact* out, int max_out,
+                               const ShapeContactOptions& options = {}, ContactCounters* counters = nullptr);
+
+}  // namespace wearstep

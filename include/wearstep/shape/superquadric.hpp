@@ -1,0 +1,73 @@
+#pragma once
+// Super-quadric particle shapes |x/a|^m + |y/b|^m + |z/c|^m = 1 in the body frame (PHYSICS.md
+// section 5). Only convex shapes are allowed (m >= 2); m = 2 is an ellipsoid, large m a rounded box.
+//
+// Everything here is a pure function of the shape, in the body frame, with no allocation, so the
+// contact code can call it per contact. World-frame use: d_local = R^T d_world, point_world =
+// x + R point_local.
+//
+// Size measure for the particle size distribution: the equivalent-volume diameter
+// d_eq = (6 V / pi)^(1/3), the diameter of the sphere with the same volume. It is 2a for a sphere
+// and does not depend on how blocky the particle is, so mass scales as d_eq^3 for every shape.
+#include "wearstep/core/types.hpp"
+
+namespace wearstep {
+
+struct SuperQuadric {
+  double a_m = 0.0;  // half-extent along body x
+  double b_m = 0.0;  // half-extent along body y
+  double c_m = 0.0;  // half-extent along body z
+  double m = 2.0;    // blockiness, >= 2
+};
+
+// True when the half-extents are positive and finite and 2 <= m <= 1000.
+bool is_valid(const SuperQuadric& s);
+
+// V = 8abc Gamma(1+1/m)^3 / Gamma(1+3/m).
+double superquadric_volume_m3(const SuperQuadric& s);
+
+// Second moments of volume (int x^2 dV, int y^2 dV, int z^2 dV), body frame.
+Vec3 superquadric_second_moments_m5(const SuperQuadric& s);
+
+// Principal moments of inertia about the centre, body axes: I_xx = rho (int y^2 + int z^2), ...
+Vec3 superquadric_principal_inertia_kg_m2(const SuperQuadric& s, double density_kg_m3);
+
+// Radius of the smallest centred sphere holding the shape: the largest |x| over the surface.
+// Exact: R = ||(a, b, c)||_p with p = 2m/(m-2) (the Lagrange condition on |x|^2 restricted to the
+// surface; the stationary point with every coordinate non-zero is the maximum), max(a, b, c) at m = 2.
+double superquadric_bounding_radius_m(const SuperQuadric& s);
+
+// Equivalent-volume diameter (6V/pi)^(1/3): the size measure of the PSD.
+double superquadric_equivalent_diameter_m(const SuperQuadric& s);
+
+// The same shape scaled uniformly so that its equivalent-volume diameter is d_eq_m.
+SuperQuadric scaled_to_equivalent_diameter(const SuperQuadric& s, double d_eq_m);
+
+// Shape with the given equivalent-volume diameter, aspect ratios b/a and c/a, and blockiness.
+SuperQuadric superquadric_from_equivalent_diameter(double d_eq_m, double b_over_a, double c_over_a, double m);
+
+// Inside-outside function F = |x/a|^m + |y/b|^m + |z/c|^m: < 1 inside, 1 on the surface.
+double superquadric_inside_outside(const SuperQuadric& s, const Vec3& p_local_m);
+
+// Gradient of F at p (body frame); finite everywhere for m >= 2.
+Vec3 superquadric_gradient(const SuperQuadric& s, const Vec3& p_local_m);
+
+// Outward unit normal at a surface point (the normalised gradient).
+Vec3 superquadric_normal(const SuperQuadric& s, const Vec3& p_local_m);
+
+// Support function h(d) = max over the shape of d . x, body frame, d need not be unit.
+// Closed form h(d) = ||w||_q with w = (a d_x, b d_y, c d_z) and q = m/(m-1).
+double superquadric_support(const SuperQuadric& s, const Vec3& d_local);
+
+// Support point: the surface point where d . x is largest (x_i = a_i sgn(w_i) (|w_i| / h)^(q-1)).
+// Returns h(d); writes the point. d = 0 gives h = 0 and the centre.
+double superquadric_support_point(const SuperQuadric& s, const Vec3& d_local, Vec3& point_local_m);
+
+// Support value, point and Hessian of h with respect to d (body frame, symmetric, H d = 0 by
+// homogeneity). The Hessian is the radius-of-curvature tensor at the support point; it is
+// infinite where a component of w vanishes and m > 2 (the middle of a flat-ish face): components
+// |w_i| / h below `floor` are evaluated at `floor` so that it stays finite.
+double superquadric_support_hessian(const SuperQuadric& s, const Vec3& d_local, Vec3& point_local_m,
+                                    Eigen::Matrix3d& hessian_m, double floor = 1e-12);
+
+}  // namespace wearstep
