@@ -67,6 +67,12 @@ int current_threads();
 Provenance make_provenance(const std::string& command, double wall_time_s, const std::string& parent_hash);
 std::string join_command(const std::string& sub, const std::vector<std::string>& args);
 std::string format_duration(double seconds);
-double peak_memory_mib();  // peak resident set size of this process
+double peak_memory_mib();
+
+// JSON pieces for --json output: a number with 9 significant digits (null when not finite), a
+// string's escaped body, and a quoted string.
+std::string num(double v);
+std::string json_escape(const std::string& s);
+inline std::string json_string(const std::string& s) { return "\"" + json_escape(s) + "\""; }  // peak resident set size of this process
 
 }  // namespace wearstep::cli

@@ -171,21 +171,7 @@ Report compare(const State& a, const State& b) {
   return r;
 }
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
 
-std::string quoted(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o + "\"";
-}
 
 }  // namespace
 
@@ -229,15 +215,15 @@ int cmd_diff(const std::vector<std::string>& args) {
     if (json) {
       std::ostringstream o;
       o << "{\n  \"schema\": \"wearstep-diff\",\n  \"schema_version\": 1,\n";
-      o << "  \"a\": " << quoted(files[0]) << ",\n  \"b\": " << quoted(files[1]) << ",\n";
+      o << "  \"a\": " << json_string(files[0]) << ",\n  \"b\": " << json_string(files[1]) << ",\n";
       o << "  \"equal\": " << (equal ? "true" : "false") << ",\n  \"tolerance\": " << num(tol) << ",\n";
       o << "  \"changed_groups\": [";
-      for (std::size_t i = 0; i < groups.size(); ++i) o << (i ? ", " : "") << quoted(groups[i]);
-      o << "],\n  \"content_hash\": {\"a\": " << quoted(r.hash_a) << ", \"b\": " << quoted(r.hash_b) << "},\n";
-      o << "  \"relation\": " << quoted(r.relation) << ",\n  \"common_ancestor\": "
-        << (r.common_ancestor.empty() ? std::string("null") : quoted(r.common_ancestor)) << ",\n";
+      for (std::size_t i = 0; i < groups.size(); ++i) o << (i ? ", " : "") << json_string(groups[i]);
+      o << "],\n  \"content_hash\": {\"a\": " << json_string(r.hash_a) << ", \"b\": " << json_string(r.hash_b) << "},\n";
+      o << "  \"relation\": " << json_string(r.relation) << ",\n  \"common_ancestor\": "
+        << (r.common_ancestor.empty() ? std::string("null") : json_string(r.common_ancestor)) << ",\n";
       o << "  \"case_changes\": [";
-      for (std::size_t i = 0; i < r.case_changes.size(); ++i) o << (i ? ", " : "") << quoted(r.case_changes[i]);
+      for (std::size_t i = 0; i < r.case_changes.size(); ++i) o << (i ? ", " : "") << json_string(r.case_changes[i]);
       o << "],\n  \"run\": {\"step\": [" << r.step_a << ", " << r.step_b << "], \"window_fraction\": [" << num(r.progress_a)
         << ", " << num(r.progress_b) << "]},\n";
       o << "  \"particles\": {\"count\": [" << r.particles_a << ", " << r.particles_b << "], \"ids_match\": "
