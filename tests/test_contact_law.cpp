@@ -249,3 +249,25 @@ TEST_CASE("a rigidly spun contact keeps its spring length", "[physics]") {
   CHECK(worst_normal <= 1e-12);
   CHECK(worst_power <= 1e-18);
 }
+
+TEST_CASE("a time step above the stability limit is caught as an instability", "[physics][stability]") {
+  // A sphere resting on the floor under gravity, undamped: above dt_crit = 2/omega0 every
+  // bounce gains energy, and the engine's speed check stops the run.
+  const ContactLaw law = make_contact_law(2000.0, 2.0 / 7.0, 1.0, 0.4, 0.0);
+  const double R = 0.75e-3;
+  auto run_with = [&](double dt_over_crit, long steps) {
+    State s;
+    const double m = 2500.0 * sphere_volume_m3(R);
+    add_sphere(s, Vec3(0, 0, R - 2.0 * m * 9.81 / 2000.0), Vec3::Zero(), R, 2500.0);  // pressed to twice its weight
+    const double omega0 = std::sqrt(2000.0 / m);
+    Scene sc = floor_scene(law, dt_over_crit * 2.0 / omega0);
+    sc.gravity_m_s2 = Vec3(0, 0, -9.81);
+    sc.speed_limit_m_s = 10.0;
+    Engine e(sc, s);
+    for (long i = 0; i < steps; ++i) e.step(0.0);
+    return e.counters().max_speed_m_s;
+  };
+  // Stable at half the limit: it bounces on its spring at a few mm/s.
+  CHECK(run_with(0.5, 200000) < 0.05);
+  CHECK_THROWS_WITH(run_with(1.2, 200000), Catch::Matchers::Contains("unstable") && Catch::Matchers::Contains("time step"));
+}

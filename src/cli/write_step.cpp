@@ -32,6 +32,7 @@ void advance_and_write(const Case& c, State& s, const StepRequest& req) {
     throw Error(std::string(e.what()) + "; no checkpoint written, the rejected mesh is in " + rejected);
   }
   printer.finish();
+  for (const auto& w : r.window.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.provenance = make_provenance(req.command, wall, parent);
   s.provenance.lineage = lineage;

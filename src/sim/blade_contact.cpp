@@ -63,7 +63,7 @@ int blade_contacts(const Scene& scene, double angle_rad, const SphereMotion& p, 
     // The blade feels -F at the contact point.
     const double torque_z = -(point.x() * out.force_N.y() - point.y() * out.force_N.x());
     hits[c] = BladeHit{mc[c].triangle,        match[c] < 0, out.shear_power_W * dt, out.slip_energy_J,
-                       out.normal_force_N * dt, out.v_t_m_s.norm() * dt, torque_z};
+                       out.normal_force_N * dt, out.v_t_m_s.norm() * dt, torque_z, overlap};
   }
   return found;
 }

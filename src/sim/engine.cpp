@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "wearstep/core/error.hpp"
 #include "wearstep/physics/contact_law.hpp"
@@ -96,7 +97,8 @@ void Engine::compute_pair_forces() {
   const double dt = scene_.dt_s;
   const std::size_t m = pairs_.size();
   std::int64_t touching = 0;
-#pragma omp parallel for schedule(static) reduction(+ : touching)
+  double max_overlap = counters_.max_overlap_particle_m;
+#pragma omp parallel for schedule(static) reduction(+ : touching) reduction(max : max_overlap)
   for (std::size_t k = 0; k < m; ++k) {
     const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
     const Vec3 d = P.x_m[a] - P.x_m[b];
@@ -111,6 +113,7 @@ void Engine::compute_pair_forces() {
     const double dist = std::sqrt(dist2);
     const Vec3 n = d / dist;  // from b towards a
     const double overlap = r_sum - dist;
+    max_overlap = std::max(max_overlap, overlap);
     const ContactPoint ca = sphere_contact_point(P.radius_m[a], overlap, n, v_pred_[a], w_pred_[a]);
     const ContactPoint cb = sphere_contact_point(P.radius_m[b], overlap, Vec3(-n), v_pred_[b], w_pred_[b]);
     ContactInput in;
@@ -128,6 +131,7 @@ void Engine::compute_pair_forces() {
     pair_torque_j_[k] = cb.arm.cross(Vec3(-out.force_N));
   }
   counters_.pair_contacts += touching;
+  counters_.max_overlap_particle_m = max_overlap;
 }
 
 void Engine::compute_particle_forces(double angle_rad) {
@@ -137,8 +141,10 @@ void Engine::compute_particle_forces(double angle_rad) {
   const int old = cur_, nxt = 1 - cur_;
   std::int64_t wall_count = 0, blade_count = 0;
   int too_many_blade_contacts = 0;
+  double max_wall_overlap = counters_.max_overlap_wall_m;
 
-#pragma omp parallel for schedule(static) reduction(+ : wall_count, blade_count) reduction(max : too_many_blade_contacts)
+#pragma omp parallel for schedule(static) reduction(+ : wall_count, blade_count) \
+    reduction(max : too_many_blade_contacts, max_wall_overlap)
   for (std::size_t p = 0; p < n_; ++p) {
     const double r = P.radius_m[p];
     const double m = P.mass_kg[p];
@@ -175,6 +181,7 @@ void Engine::compute_particle_forces(double angle_rad) {
     // Floor z = 0.
     if (scene_.has_floor && x.z() < r) {
       apply_wall(r - x.z(), Vec3::UnitZ(), xi_floor_[p]);
+      max_wall_overlap = std::max(max_wall_overlap, r - x.z());
       floor_active_[p] = 1;
       ++wall_count;
     } else {
@@ -186,6 +193,7 @@ void Engine::compute_particle_forces(double angle_rad) {
     if (scene_.has_cylinder && rho + r > scene_.bowl_radius_m && rho > 0.0) {
       const Vec3 n(-x.x() / rho, -x.y() / rho, 0.0);
       apply_wall(rho + r - scene_.bowl_radius_m, n, xi_cyl_[p]);
+      max_wall_overlap = std::max(max_wall_overlap, rho + r - scene_.bowl_radius_m);
       cyl_active_[p] = 1;
       ++wall_count;
     } else {
@@ -216,6 +224,7 @@ void Engine::compute_particle_forces(double angle_rad) {
     throw Error("a particle touches the blade at more than " + std::to_string(max_blade_contacts_per_particle) +
                 " places at once: the blade mesh is folded or the particle squeezed into it");
   }
+  counters_.max_overlap_wall_m = max_wall_overlap;
   counters_.wall_contacts += wall_count + blade_count;
   counters_.blade_contacts += blade_count;
 }
@@ -238,6 +247,7 @@ void Engine::reduce_blade_tally() {
       T.contact_steps[h.triangle] += 1;
       T.contacts_started[h.triangle] += h.started ? 1 : 0;
       torque += h.torque_z_N_m;
+      counters_.max_overlap_blade_m = std::max(counters_.max_overlap_blade_m, h.overlap_m);
     }
   }
   blade_torque_N_m_ = torque;
@@ -264,14 +274,27 @@ void Engine::step(double blade_angle_after_rad) {
   compute_pair_forces();
   compute_particle_forces(blade_angle_after_rad);
   // Second half kick with the new forces.
-#pragma omp parallel for schedule(static)
+  double max_speed2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_speed2)
   for (std::size_t p = 0; p < n_; ++p) {
     P.force_N[p] = f_new_[p];
     P.torque_N_m[p] = t_new_[p];
     P.v_m_s[p] += half * f_new_[p] / P.mass_kg[p];
     P.omega_rad_s[p] += half * t_new_[p] / P.inertia_kg_m2[p];
+    max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
   }
   reduce_blade_tally();
+  const double max_speed = std::sqrt(max_speed2);
+  counters_.max_speed_m_s = std::max(counters_.max_speed_m_s, max_speed);
+  if (scene_.speed_limit_m_s > 0.0 && !(max_speed <= scene_.speed_limit_m_s)) {
+    std::ostringstream msg;
+    msg.precision(4);
+    msg << "the integration went unstable after " << counters_.steps + 1 << " time steps: a particle moves at "
+        << max_speed << " m/s, more than " << scene_.speed_limit_m_s
+        << " m/s (ten times the fastest speed of the scene); the time step " << dt
+        << " s is too large for the springs, or a contact exploded";
+    throw Error(msg.str());
+  }
   ++counters_.steps;
 }
 

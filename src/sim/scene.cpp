@@ -1,6 +1,7 @@
 #include "wearstep/sim/scene.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "wearstep/io/case.hpp"
 #include "wearstep/state/state.hpp"
@@ -19,6 +20,10 @@ Scene make_scene(const Case& c, const State& s, double dt_s) {
   scene.blade_omega_rad_s = c.blade_omega_rad_s();
   double r_max = 0.5 * c.particles.d_max_m;
   for (double r : s.particles.radius_m) r_max = std::max(r_max, r);
+  // Ten times the fastest speed the scene can produce: the blade tip, or a fall through the
+  // bowl's diameter.
+  const double tip_m_s = scene.blade_omega_rad_s * 0.5 * c.blade_length_m();
+  scene.speed_limit_m_s = 10.0 * (tip_m_s + std::sqrt(2.0 * c.gravity_m_s2 * c.bowl.diameter_m));
   scene.has_blade = s.blade.F.rows() > 0;
   if (scene.has_blade) scene.blade = std::make_shared<SphereMeshContacts>(s.blade.V_m, s.blade.F, r_max);
   return scene;

@@ -1,6 +1,7 @@
 #include "wearstep/sim/window.hpp"
 
 #include <cmath>
+#include <sstream>
 
 #include "wearstep/core/error.hpp"
 #include "wearstep/sim/scene.hpp"
@@ -90,6 +91,18 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
   result.window_complete = k.window_steps_done == total;
   if (result.window_complete) ++k.step_index;
   result.counters = engine.counters();
+  // Overlaps that approach the clearance let particles squeeze into the gap under the blade
+  // or beside its tips: the springs are too soft for this speed.
+  const double clearance = std::min(c.blade.floor_clearance_m, c.blade.wall_clearance_m);
+  const double worst = std::max(result.counters.max_overlap_blade_m, result.counters.max_overlap_wall_m);
+  if (worst > 0.5 * clearance) {
+    std::ostringstream w;
+    w.precision(3);
+    w << "largest particle-wall/blade overlap in this window was " << worst * 1e6 << " um, " << worst / clearance
+      << " of the smallest clearance (" << clearance * 1e6 << " um): particles may squeeze into the gap; stiffer "
+      << "springs (contact.k_n_N_per_m) would keep them out";
+    result.warnings.push_back(w.str());
+  }
   return result;
 }
 

@@ -25,6 +25,7 @@ struct BladeHit {           // one blade contact of one step, for the serial tal
   double normal_impulse_N_s;
   double sliding_m;         // |v_t| dt
   double torque_z_N_m;      // torque the particle exerts on the blade about +z
+  double overlap_m;
 };
 
 struct SphereMotion {       // the particle, bowl frame

@@ -19,6 +19,11 @@ struct EngineCounters {
   std::int64_t wall_contacts = 0;      // floor + cylinder + blade evaluations
   std::int64_t blade_contacts = 0;
   std::int64_t neighbour_rebuilds = 0;
+  // Largest values seen, for the health checks of a window.
+  double max_speed_m_s = 0.0;
+  double max_overlap_particle_m = 0.0;
+  double max_overlap_wall_m = 0.0;     // floor and cylinder
+  double max_overlap_blade_m = 0.0;
 };
 
 class Engine {

@@ -24,6 +24,10 @@ struct Scene {
   bool has_blade = true;
   double blade_omega_rad_s = 0.0;  // +z, counter-clockwise seen from above
   std::shared_ptr<const SphereMeshContacts> blade;  // blade mesh in the blade frame
+  // A particle faster than this means the integration has gone unstable (a time step above the
+  // stability limit makes speeds grow exponentially): the step stops instead of writing it.
+  // 0: no check.
+  double speed_limit_m_s = 0.0;
 };
 
 // The scene of a case: laws from the contact section, the blade from the state's current mesh.

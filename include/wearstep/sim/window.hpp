@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "wearstep/io/case.hpp"
 #include "wearstep/sim/engine.hpp"
@@ -31,6 +33,7 @@ struct WindowResult {
   bool window_complete = false;
   EngineCounters counters;
   double loop_wall_s = 0.0;            // wall time of the time loop alone (no setup, no I/O)
+  std::vector<std::string> warnings;   // health checks that did not stop the run
 };
 
 // Continues the window the state is in (or starts the next one when the last is complete):
