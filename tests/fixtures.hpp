@@ -16,7 +16,8 @@ inline void add_sphere(State& s, const Vec3& x, const Vec3& v, double radius_m, 
   P.id[i] = static_cast<std::int64_t>(i);
   P.radius_m[i] = radius_m;
   P.mass_kg[i] = density_kg_m3 * sphere_volume_m3(radius_m);
-  P.inertia_kg_m2[i] = 0.4 * P.mass_kg[i] * radius_m * radius_m;
+  P.inertia_kg_m2[i] = Vec3::Constant(0.4 * P.mass_kg[i] * radius_m * radius_m);
+  P.shape[i] = Vec4(radius_m, radius_m, radius_m, 2.0);
   P.x_m[i] = x;
   P.v_m_s[i] = v;
   P.omega_rad_s[i] = omega;

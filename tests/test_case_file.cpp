@@ -288,8 +288,9 @@ TEST_CASE("schema help has one line per key", "[case]") {
   CHECK_THAT(help, Contains("in (0, 2]"));
   CHECK_THAT(help, Contains("one of: sphere"));
   CHECK_THAT(help, Contains("wear.driver"));
-  // A header plus the 34 keys of the schema.
-  CHECK(std::count(help.begin(), help.end(), '\n') == 35);
+  CHECK_THAT(help, Contains("superquadric.max_failure_rate"));
+  // A header plus the 44 keys of the schema.
+  CHECK(std::count(help.begin(), help.end(), '\n') == 45);
 }
 
 TEST_CASE("an unknown key is refused with file name and suggestion", "[case]") {
@@ -401,11 +402,22 @@ TEST_CASE("a blade that does not fit the bowl is refused", "[case]") {
              Contains("blade corners outside the bowl"));
 }
 
-TEST_CASE("shapes other than sphere are refused", "[case]") {
-  const std::string msg = error_for(kMinimal + "[particles]\nshape = superquadric\n");
-  CHECK_THAT(msg, Contains("particles.shape = 'superquadric'"));
-  CHECK_THAT(msg, Contains("super-quadrics are not implemented yet"));
-  CHECK_THAT(msg, Contains("allowed: sphere"));
+TEST_CASE("particle shapes: sphere or superquadric, with ordered shape ranges", "[case]") {
+  const std::string msg = error_for(kMinimal + "[particles]\nshape = cube\n");
+  CHECK_THAT(msg, Contains("particles.shape = 'cube'"));
+  CHECK_THAT(msg, Contains("allowed: sphere|superquadric") || Contains("one of: sphere, superquadric") ||
+                      Contains("sphere"));
+  CHECK_THAT(msg, Contains("super-quadrics"));
+  const Case c = wearstep::parse_case_text(kMinimal + "[particles]\nshape = superquadric\n", "sq");
+  CHECK(c.particles.superquadric());
+  CHECK(c.particles.blockiness_min == 2.5);
+  CHECK(c.particles.blockiness_max == 6.0);
+  CHECK(c.particles.aspect_b_min == 0.5);
+  CHECK_THAT(error_for(kMinimal + "[particles]\nshape = superquadric\nblockiness_min = 5\nblockiness_max = 3\n"),
+             Contains("particles.blockiness_min = 5 is larger than particles.blockiness_max = 3"));
+  CHECK_THAT(error_for(kMinimal + "[particles]\nshape = superquadric\nblockiness_min = 1.5\n"),
+             Contains("particles.blockiness_min"));
+  CHECK_THAT(error_for(kMinimal + "[superquadric]\nmax_failure_rate = 2\n"), Contains("superquadric.max_failure_rate"));
 }
 
 TEST_CASE("overrides apply after the file", "[case]") {

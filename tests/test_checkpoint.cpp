@@ -25,6 +25,7 @@ using Catch::Matchers::Contains;
 using wearstep::CheckpointError;
 using wearstep::State;
 using wearstep::Vec3;
+using wearstep::Vec4;
 
 namespace {
 
@@ -78,7 +79,9 @@ State make_state(std::uint64_t seed) {
     p.id[i] = static_cast<std::int64_t>(i);
     p.radius_m[i] = 0.001 + 0.001 * std::abs(u(rng));
     p.mass_kg[i] = u(rng);
-    p.inertia_kg_m2[i] = u(rng) * 1e-9;
+    p.inertia_kg_m2[i] = (vec().cwiseAbs() + Vec3::Constant(0.1)) * 1e-9;
+    p.shape[i] = Vec4(1e-3 + 1e-4 * std::abs(u(rng)), 8e-4, 6e-4, 2.0 + 3.0 * std::abs(u(rng)));
+    p.orientation[i] = Vec4(u(rng), u(rng), u(rng), u(rng)).normalized();
     p.x_m[i] = vec();
     p.v_m_s[i] = vec();
     p.omega_rad_s[i] = vec();
@@ -92,6 +95,8 @@ State make_state(std::uint64_t seed) {
   s.pair_history.id_a = {0, 0, 2};
   s.pair_history.id_b = {1, 4, 3};
   s.pair_history.xi_m = {vec(), vec(), vec()};
+  s.pair_history.warm_start = {vec(), Vec3::Zero(), vec()};
+  s.contact_stats = wearstep::ContactStats{12345, 678, 9012, 34, 5, 1.5e-9};
 
   using wearstep::WallKind;
   auto& w = s.wall_history;
@@ -191,6 +196,12 @@ void require_same(const State& a, const State& b) {
   CHECK(same(a.particles.radius_m, b.particles.radius_m));
   CHECK(same(a.particles.mass_kg, b.particles.mass_kg));
   CHECK(same(a.particles.inertia_kg_m2, b.particles.inertia_kg_m2));
+  CHECK(same(a.particles.shape, b.particles.shape));
+  CHECK(same(a.particles.orientation, b.particles.orientation));
+  CHECK(same(a.pair_history.warm_start, b.pair_history.warm_start));
+  CHECK(a.contact_stats.evaluated == b.contact_stats.evaluated);
+  CHECK(a.contact_stats.failures == b.contact_stats.failures);
+  CHECK(same_double(a.contact_stats.worst_residual, b.contact_stats.worst_residual));
   CHECK(same(a.particles.x_m, b.particles.x_m));
   CHECK(same(a.particles.v_m_s, b.particles.v_m_s));
   CHECK(same(a.particles.omega_rad_s, b.particles.omega_rad_s));
@@ -383,7 +394,8 @@ TEST_CASE("checkpoint of many particles is chunked, compact and exact", "[checkp
     s.particles.id[i] = static_cast<std::int64_t>(i);
     s.particles.radius_m[i] = 0.002;
     s.particles.mass_kg[i] = 1e-4;
-    s.particles.inertia_kg_m2[i] = 1.6e-10;
+    s.particles.inertia_kg_m2[i] = Vec3::Constant(1.6e-10);
+    s.particles.shape[i] = Vec4(0.002, 0.002, 0.002, 2.0);
     s.particles.x_m[i] = Vec3(u(rng), u(rng), 0.15 + u(rng));
     s.particles.v_m_s[i] = Vec3(u(rng), u(rng), u(rng));
   }

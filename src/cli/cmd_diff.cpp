@@ -64,7 +64,7 @@ struct Report {
   std::vector<std::string> case_changes;  // "key: a -> b"
   bool same_particles = false;
   std::size_t particles_a = 0, particles_b = 0;
-  double dx = 0, dv = 0, dw = 0;
+  double dx = 0, dv = 0, dw = 0, dq = 0;  // dq: largest orientation difference, rad
   std::size_t pairs_a = 0, pairs_b = 0, pairs_common = 0, walls_a = 0, walls_b = 0;
   double dxi = 0;
   bool same_triangles = false;
@@ -111,6 +111,8 @@ Report compare(const State& a, const State& b) {
     r.dx = max_diff(a.particles.x_m, b.particles.x_m);
     r.dv = max_diff(a.particles.v_m_s, b.particles.v_m_s);
     r.dw = max_diff(a.particles.omega_rad_s, b.particles.omega_rad_s);
+    for (std::size_t i = 0; i < a.particles.size(); ++i)
+      r.dq = std::max(r.dq, particle_orientation(a.particles, i).angularDistance(particle_orientation(b.particles, i)));
   }
   // Contact histories: pairs matched by ids.
   r.pairs_a = a.pair_history.size();
@@ -204,7 +206,7 @@ int cmd_diff(const std::vector<std::string>& args) {
     const bool exact = tol == 0.0;
     if (!r.case_changes.empty()) groups.push_back("case");
     if (r.step_a != r.step_b || r.progress_a != r.progress_b || a.clock.time_s != b.clock.time_s) groups.push_back("run");
-    if (!r.same_particles || (exact ? (r.dx > 0 || r.dv > 0 || r.dw > 0) : (r.dx > tol || r.dv > tol || r.dw > tol)))
+    if (!r.same_particles || (exact ? (r.dx > 0 || r.dv > 0 || r.dw > 0 || r.dq > 0) : (r.dx > tol || r.dv > tol || r.dw > tol || r.dq > tol)))
       groups.push_back("particles");
     if (r.pairs_a != r.pairs_b || r.pairs_common != r.pairs_a || r.walls_a != r.walls_b || (exact ? r.dxi > 0 : r.dxi > tol))
       groups.push_back("contacts");
@@ -228,7 +230,7 @@ int cmd_diff(const std::vector<std::string>& args) {
         << ", " << num(r.progress_b) << "]},\n";
       o << "  \"particles\": {\"count\": [" << r.particles_a << ", " << r.particles_b << "], \"ids_match\": "
         << (r.same_particles ? "true" : "false") << ", \"max_dx_m\": " << num(r.dx) << ", \"max_dv_m_s\": " << num(r.dv)
-        << ", \"max_domega_rad_s\": " << num(r.dw) << "},\n";
+        << ", \"max_domega_rad_s\": " << num(r.dw) << ", \"max_dorientation_rad\": " << num(r.dq) << "},\n";
       o << "  \"contacts\": {\"pairs\": [" << r.pairs_a << ", " << r.pairs_b << "], \"pairs_in_both\": " << r.pairs_common
         << ", \"walls\": [" << r.walls_a << ", " << r.walls_b << "], \"max_dxi_m\": " << num(r.dxi) << "},\n";
       o << "  \"tally\": {\"same_triangles\": " << (r.same_triangles ? "true" : "false") << ", \"max_abs_diff_J\": "
@@ -246,7 +248,8 @@ int cmd_diff(const std::vector<std::string>& args) {
       std::printf("run         step %lld / %lld, window %.1f%% / %.1f%%\n", (long long)r.step_a, (long long)r.step_b,
                   100 * r.progress_a, 100 * r.progress_b);
       if (r.same_particles)
-        std::printf("particles   max |dx| %.4g m, |dv| %.4g m/s, |d omega| %.4g rad/s\n", r.dx, r.dv, r.dw);
+        std::printf("particles   max |dx| %.4g m, |dv| %.4g m/s, |d omega| %.4g rad/s, orientation %.4g rad\n", r.dx, r.dv,
+                    r.dw, r.dq);
       else
         std::printf("particles   %zu vs %zu, ids differ\n", r.particles_a, r.particles_b);
       std::printf("contacts    %zu vs %zu pair springs (%zu in both, max |d xi| %.4g m), %zu vs %zu wall springs\n",

@@ -85,8 +85,21 @@ void write_particles_vtk(const std::string& path, const State& s) {
   scalar("v_tangential_m_s", [&](std::size_t i) { return P.v_m_s[i].dot(Vec3::UnitZ().cross(radial_dir(i))); });
   scalar("v_vertical_m_s", [&](std::size_t i) { return P.v_m_s[i].z(); });
   scalar("spin_rad_s", [&](std::size_t i) { return P.omega_rad_s[i].norm(); });
+  // Shape and orientation (super-quadrics; spheres give r, r, r, 2 and fixed axes): the
+  // half-extents, the blockiness, and the body axes scaled by their half-extents, for glyphs.
+  scalar("half_extent_a_m", [&](std::size_t i) { return P.shape[i][0]; });
+  scalar("half_extent_b_m", [&](std::size_t i) { return P.shape[i][1]; });
+  scalar("half_extent_c_m", [&](std::size_t i) { return P.shape[i][2]; });
+  scalar("blockiness", [&](std::size_t i) { return P.shape[i][3]; });
   o << "VECTORS velocity_m_s double\n";
   for (const auto& v : P.v_m_s) o << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (int axis = 0; axis < 3; ++axis) {
+    o << "VECTORS axis_" << "abc"[axis] << "_m double\n";
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 e = particle_orientation(P, i) * (P.shape[i][axis] * Vec3::Unit(axis));
+      o << e.x() << " " << e.y() << " " << e.z() << "\n";
+    }
+  }
   if (!o) throw Error("cannot write " + path);
 }
 
@@ -137,6 +150,10 @@ void write_xdmf(const std::string& path, const std::string& checkpoint, const St
     << "</Attribute>\n";
   o << "  <Attribute Name=\"omega_rad_s\" AttributeType=\"Vector\" Center=\"Node\">"
     << item("/particles/omega_rad_s", np, 3, "Float", 8) << "</Attribute>\n";
+  o << "  <Attribute Name=\"shape_abcm\" AttributeType=\"Matrix\" Center=\"Node\">"
+    << item("/particles/shape", np, 4, "Float", 8) << "</Attribute>\n";
+  o << "  <Attribute Name=\"orientation_wxyz\" AttributeType=\"Matrix\" Center=\"Node\">"
+    << item("/particles/orientation", np, 4, "Float", 8) << "</Attribute>\n";
   o << "</Grid>\n</Domain>\n</Xdmf>\n";
   if (!o) throw Error("cannot write " + path);
 }

@@ -24,6 +24,8 @@ const std::set<std::string> rebuild_keys = {
     "bowl.diameter_m",       "blade.height_m",         "blade.thickness_m",       "blade.floor_clearance_m",
     "blade.wall_clearance_m", "blade.edge_length_m",   "blade.initial_angle_rad", "particles.shape",
     "particles.count",       "particles.d_min_m",      "particles.d_max_m",       "particles.density_kg_m3",
+    "particles.blockiness_min", "particles.blockiness_max", "particles.aspect_b_min", "particles.aspect_b_max",
+    "particles.aspect_c_min", "particles.aspect_c_max",
     "init.seed",             "time.settle_s",          "time.warmup_revolutions"};
 // Keys that fix the current window's time steps: they may change only between windows.
 const std::set<std::string> window_keys = {"blade.rpm", "time.steps_per_collision", "time.dt_s",

@@ -124,6 +124,26 @@ void print_text(const Summary& m, const State& s) {
   std::printf("time            %.6f s simulated, blade angle %.4f rad\n", k.time_s, s.blade.angle_rad);
   std::printf("particles       %lld (%s, %.3g-%.3g mm)\n", static_cast<long long>(m.particles),
               m.c.particles.shape.c_str(), m.c.particles.d_min_m * 1e3, m.c.particles.d_max_m * 1e3);
+  if (m.c.particles.superquadric()) {
+    const auto& P = s.particles;
+    double m_lo = INFINITY, m_hi = 0.0, b_lo = INFINITY, b_hi = 0.0, c_lo = INFINITY, c_hi = 0.0;
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const Vec4& sh = P.shape[i];
+      m_lo = std::min(m_lo, sh[3]), m_hi = std::max(m_hi, sh[3]);
+      b_lo = std::min(b_lo, sh[1] / sh[0]), b_hi = std::max(b_hi, sh[1] / sh[0]);
+      c_lo = std::min(c_lo, sh[2] / sh[0]), c_hi = std::max(c_hi, sh[2] / sh[0]);
+    }
+    std::printf("shapes          super-quadrics, blockiness m %.3g-%.3g, b/a %.3g-%.3g, c/a %.3g-%.3g (diameters: equivalent volume)\n",
+                m_lo, m_hi, b_lo, b_hi, c_lo, c_hi);
+    const ContactStats& cs = s.contact_stats;
+    const double ev = static_cast<double>(std::max<std::int64_t>(1, cs.evaluated));
+    std::printf("shape contacts  %lld searched this window (%lld touching): %.3g Newton iterations each,\n"
+                "                fallback %.3g%%, failed %.3g%% (stop above %.3g%%), worst residual %.3g\n",
+                static_cast<long long>(cs.evaluated), static_cast<long long>(cs.touching),
+                static_cast<double>(cs.fast_iterations) / ev, 100.0 * static_cast<double>(cs.fallbacks) / ev,
+                100.0 * static_cast<double>(cs.failures) / ev, 100.0 * m.c.superquadric.max_failure_rate,
+                cs.worst_residual);
+  }
   std::printf("bed height      %.2f mm\n", m.bed_height_m * 1e3);
   std::printf("kinetic energy  %.4g J\n", m.kinetic_energy_J);
   std::printf("largest overlap %.3g um (particle %.3g, floor %.3g, wall %.3g, blade %.3g um)\n",
@@ -191,6 +211,17 @@ void print_json(const Summary& m, const State& s) {
     << ", \"elapsed_s\": " << num(m.window_elapsed_s) << "},\n";
   o << "  \"time_s\": " << num(k.time_s) << ",\n  \"blade_angle_rad\": " << num(s.blade.angle_rad) << ",\n";
   o << "  \"particles\": " << m.particles << ",\n";
+  {
+    const ContactStats& cs = s.contact_stats;
+    const double ev = static_cast<double>(std::max<std::int64_t>(1, cs.evaluated));
+    o << "  \"shape\": \"" << json_escape(m.c.particles.shape) << "\",\n";
+    o << "  \"shape_contacts\": {\"evaluated\": " << cs.evaluated << ", \"touching\": " << cs.touching
+      << ", \"mean_iterations\": " << num(static_cast<double>(cs.fast_iterations) / ev)
+      << ", \"fallbacks\": " << cs.fallbacks << ", \"fallback_rate\": " << num(static_cast<double>(cs.fallbacks) / ev)
+      << ", \"failures\": " << cs.failures << ", \"failure_rate\": " << num(static_cast<double>(cs.failures) / ev)
+      << ", \"max_failure_rate\": " << num(m.c.superquadric.max_failure_rate)
+      << ", \"worst_residual\": " << num(cs.worst_residual) << "},\n";
+  }
   o << "  \"bed_height_m\": " << num(m.bed_height_m) << ",\n";
   o << "  \"kinetic_energy_J\": " << num(m.kinetic_energy_J) << ",\n";
   o << "  \"largest_overlap_m\": {\"any\": " << num(m.overlaps.largest_m()) << ", \"particle\": " << num(m.overlaps.particle_m)

@@ -99,8 +99,9 @@ constexpr KeySpec kSchema[] = {
      .description = "blade angle at the start of init"},
 
     {.key = "particles.shape", .field = [](Case& c) -> auto& { return c.particles.shape; },
-     .unit = "-", .allowed = "sphere", .refusal = "super-quadrics are not implemented yet",
-     .description = "particle shape"},
+     .unit = "-", .allowed = "sphere|superquadric",
+     .refusal = "particles are spheres or super-quadrics |x/a|^m + |y/b|^m + |z/c|^m = 1",
+     .description = "particle shape: sphere (fast path) or superquadric (paper eq 4)"},
     {.key = "particles.count", .field = [](Case& c) -> auto& { return c.particles.count; },
      .unit = "-", .required = true, .range = at_least(1), .description = "number of particles"},
     {.key = "particles.d_min_m", .field = [](Case& c) -> auto& { return c.particles.d_min_m; },
@@ -112,6 +113,42 @@ constexpr KeySpec kSchema[] = {
     {.key = "particles.density_kg_m3",
      .field = [](Case& c) -> auto& { return c.particles.density_kg_m3; }, .unit = "kg/m^3",
      .required = true, .range = above(0), .description = "particle material density"},
+    // The paper's particles (eq 4): 2.5 < m < 6, 0.5 < b/a, c/a < 1. Each is drawn uniformly.
+    {.key = "particles.blockiness_min",
+     .field = [](Case& c) -> auto& { return c.particles.blockiness_min; }, .unit = "-",
+     .range = {{2.0, true}, {20.0, true}},
+     .description = "super-quadric: smallest blockiness m (2 = ellipsoid; convex needs m >= 2)"},
+    {.key = "particles.blockiness_max",
+     .field = [](Case& c) -> auto& { return c.particles.blockiness_max; }, .unit = "-",
+     .range = {{2.0, true}, {20.0, true}}, .description = "super-quadric: largest blockiness m"},
+    {.key = "particles.aspect_b_min",
+     .field = [](Case& c) -> auto& { return c.particles.aspect_b_min; }, .unit = "-",
+     .range = {{0.2, true}, {1.0, true}}, .description = "super-quadric: smallest b/a"},
+    {.key = "particles.aspect_b_max",
+     .field = [](Case& c) -> auto& { return c.particles.aspect_b_max; }, .unit = "-",
+     .range = {{0.2, true}, {1.0, true}}, .description = "super-quadric: largest b/a"},
+    {.key = "particles.aspect_c_min",
+     .field = [](Case& c) -> auto& { return c.particles.aspect_c_min; }, .unit = "-",
+     .range = {{0.2, true}, {1.0, true}}, .description = "super-quadric: smallest c/a"},
+    {.key = "particles.aspect_c_max",
+     .field = [](Case& c) -> auto& { return c.particles.aspect_c_max; }, .unit = "-",
+     .range = {{0.2, true}, {1.0, true}}, .description = "super-quadric: largest c/a"},
+
+    {.key = "superquadric.tolerance",
+     .field = [](Case& c) -> auto& { return c.superquadric.tolerance; }, .unit = "-",
+     .range = {{1e-15, true}, {1e-3, true}},
+     .description = "Newton stop: predicted overlap error relative to the smallest half-extent"},
+    {.key = "superquadric.max_iterations",
+     .field = [](Case& c) -> auto& { return c.superquadric.max_iterations; }, .unit = "-",
+     .range = {{1, true}, {1000, true}}, .description = "Newton iterations before the fallback runs"},
+    {.key = "superquadric.fallback_max_iterations",
+     .field = [](Case& c) -> auto& { return c.superquadric.fallback_max_iterations; }, .unit = "-",
+     .range = {{1, true}, {10000, true}},
+     .description = "expanding-polytope iterations before a contact counts as failed"},
+    {.key = "superquadric.max_failure_rate",
+     .field = [](Case& c) -> auto& { return c.superquadric.max_failure_rate; }, .unit = "-",
+     .range = {{0.0, true}, {1.0, true}},
+     .description = "failed contact searches per evaluated one above which a step stops"},
 
     {.key = "contact.k_n_N_per_m", .field = [](Case& c) -> auto& { return c.contact.k_n_N_per_m; },
      .unit = "N/m", .required = true, .range = above(0),
@@ -424,6 +461,14 @@ void check_consistency(const Case& c, const std::string& where) {
            " is larger than particles.d_max_m = " + f(p.d_max_m) +
            ": the diameter range must have d_min_m <= d_max_m");
   }
+  const auto ordered = [&](double lo, double hi, const char* lo_key, const char* hi_key) {
+    if (lo > hi)
+      refuse(where + ": " + lo_key + " = " + f(lo) + " is larger than " + hi_key + " = " + f(hi) +
+             ": the range must have min <= max");
+  };
+  ordered(p.blockiness_min, p.blockiness_max, "particles.blockiness_min", "particles.blockiness_max");
+  ordered(p.aspect_b_min, p.aspect_b_max, "particles.aspect_b_min", "particles.aspect_b_max");
+  ordered(p.aspect_c_min, p.aspect_c_max, "particles.aspect_c_min", "particles.aspect_c_max");
   // A quarter of the bowl leaves room for the blade and several particles across the radius.
   if (p.d_max_m >= D / 4) {
     const std::string what =

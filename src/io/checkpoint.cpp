@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cerrno>
 #include <cstdio>
 #include <filesystem>
@@ -159,27 +160,30 @@ void walk_trajectory(S& s, V& v) {
   v.array("/particles/id", p.id, "particles");
   v.array("/particles/radius_m", p.radius_m, "particles");
   v.array("/particles/mass_kg", p.mass_kg, "particles");
-  v.array("/particles/inertia_kg_m2", p.inertia_kg_m2, "particles");
-  v.vec3("/particles/x_m", p.x_m, "particles");
-  v.vec3("/particles/v_m_s", p.v_m_s, "particles");
-  v.vec3("/particles/omega_rad_s", p.omega_rad_s, "particles");
-  v.vec3("/particles/force_N", p.force_N, "particles");
-  v.vec3("/particles/torque_N_m", p.torque_N_m, "particles");
+  v.vecs("/particles/inertia_kg_m2", p.inertia_kg_m2, "particles");
+  v.vecs("/particles/shape", p.shape, "particles");
+  v.vecs("/particles/orientation", p.orientation, "particles");
+  v.vecs("/particles/x_m", p.x_m, "particles");
+  v.vecs("/particles/v_m_s", p.v_m_s, "particles");
+  v.vecs("/particles/omega_rad_s", p.omega_rad_s, "particles");
+  v.vecs("/particles/force_N", p.force_N, "particles");
+  v.vecs("/particles/torque_N_m", p.torque_N_m, "particles");
 
   auto& pair = s.pair_history;
   v.group("/contacts");
   v.group("/contacts/pair");
   v.array("/contacts/pair/id_a", pair.id_a, "pairs");
   v.array("/contacts/pair/id_b", pair.id_b, "pairs");
-  v.vec3("/contacts/pair/xi_m", pair.xi_m, "pairs");
+  v.vecs("/contacts/pair/xi_m", pair.xi_m, "pairs");
+  v.vecs("/contacts/pair/warm_start", pair.warm_start, "pairs");
 
   auto& wall = s.wall_history;
   v.group("/contacts/wall");
   v.array("/contacts/wall/particle_id", wall.particle_id, "walls");
   v.array("/contacts/wall/wall", wall.wall, "walls");
   v.array("/contacts/wall/triangle", wall.triangle, "walls");
-  v.vec3("/contacts/wall/normal", wall.normal, "walls");
-  v.vec3("/contacts/wall/xi_m", wall.xi_m, "walls");
+  v.vecs("/contacts/wall/normal", wall.normal, "walls");
+  v.vecs("/contacts/wall/xi_m", wall.xi_m, "walls");
 
   auto& blade = s.blade;
   v.group("/blade");
@@ -219,7 +223,7 @@ void walk_trajectory(S& s, V& v) {
   v.array("/wear/history/volume_lost_m3", wear.volume_lost_m3, "erosions");
   v.array("/wear/history/expected_loss_m3", wear.expected_loss_m3, "erosions");
   v.array("/wear/history/max_depth_m", wear.max_depth_m, "erosions");
-  v.vec3("/wear/history/max_depth_at_m", wear.max_depth_at_m, "erosions");
+  v.vecs("/wear/history/max_depth_at_m", wear.max_depth_at_m, "erosions");
   v.array("/wear/history/blade_power_W", wear.blade_power_W, "erosions");
   v.array("/wear/history/substeps", wear.substeps, "erosions");
 
@@ -235,6 +239,15 @@ void walk_trajectory(S& s, V& v) {
   v.scalar("/run/blade_energy_J", clock.blade_energy_J);
   v.scalar("/run/torque_impulse_N_m_s", clock.torque_impulse_N_m_s);
   v.scalar("/run/rng_state", clock.rng_state);
+
+  auto& cs = s.contact_stats;
+  v.group("/contact_stats");
+  v.scalar("/contact_stats/evaluated", cs.evaluated);
+  v.scalar("/contact_stats/touching", cs.touching);
+  v.scalar("/contact_stats/fast_iterations", cs.fast_iterations);
+  v.scalar("/contact_stats/fallbacks", cs.fallbacks);
+  v.scalar("/contact_stats/failures", cs.failures);
+  v.scalar("/contact_stats/worst_residual", cs.worst_residual);
 
   v.group("/case");
   v.text("/case/text", s.case_text);
@@ -290,7 +303,10 @@ class SizeChecker {
   void array(const char* path, const std::vector<T>& v, const char* tag) {
     see(path, v.size(), tag);
   }
-  void vec3(const char* path, const std::vector<Vec3>& v, const char* tag) { see(path, v.size(), tag); }
+  template <class E>
+  void vecs(const char* path, const std::vector<E>& v, const char* tag) {
+    see(path, v.size(), tag);
+  }
   template <class M>
   void matrix(const char* path, const M& m, const char* tag) {
     see(path, static_cast<std::size_t>(m.rows()), tag);
@@ -334,6 +350,17 @@ std::optional<std::string> find_inconsistency(const State& s) {
     if (identity) return id >= 0 && id < static_cast<std::int64_t>(n);
     return std::binary_search(sorted_ids.begin(), sorted_ids.end(), id);
   };
+
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec4& sh = p.shape[i];
+    if (!(sh[0] > 0.0 && sh[1] > 0.0 && sh[2] > 0.0 && std::isfinite(sh[0] + sh[1] + sh[2]) && sh[3] >= 2.0 &&
+          sh[3] <= 1000.0))
+      return "/particles/shape" + row(i) + " is not a valid super-quadric (a, b, c > 0, 2 <= m <= 1000)";
+    if (!(std::abs(p.orientation[i].squaredNorm() - 1.0) < 1e-9))
+      return "/particles/orientation" + row(i) + " is not a unit quaternion";
+    if (!(p.inertia_kg_m2[i].minCoeff() > 0.0))
+      return "/particles/inertia_kg_m2" + row(i) + " is not positive";
+  }
 
   const PairHistory& ph = s.pair_history;
   for (std::size_t k = 0; k < ph.size(); ++k) {
@@ -405,14 +432,12 @@ class ContentHasher {
     word(v.size());
     for (const T& x : v) word(bits(x));
   }
-  void vec3(const char* path, const std::vector<Vec3>& v, const char*) {
+  template <class E>
+  void vecs(const char* path, const std::vector<E>& v, const char*) {
     bytes(path);
     word(v.size());
-    for (const Vec3& x : v) {
-      word(bits(x.x()));
-      word(bits(x.y()));
-      word(bits(x.z()));
-    }
+    for (const E& x : v)
+      for (int c = 0; c < E::RowsAtCompileTime; ++c) word(bits(x[c]));
   }
   template <class M>
   void matrix(const char* path, const M& m, const char*) {
@@ -538,11 +563,13 @@ class Writer {
   void array(const char* path, const std::vector<T>& v, const char*) {
     write_array(io_, file_, path, v.data(), v.size(), 0);
   }
-  void vec3(const char* path, const std::vector<Vec3>& v, const char*) {
-    std::vector<double> flat(3 * v.size());
+  template <class E>
+  void vecs(const char* path, const std::vector<E>& v, const char*) {
+    constexpr int n = E::RowsAtCompileTime;
+    std::vector<double> flat(n * v.size());
     for (std::size_t i = 0; i < v.size(); ++i)
-      for (int c = 0; c < 3; ++c) flat[3 * i + static_cast<std::size_t>(c)] = v[i][c];
-    write_array(io_, file_, path, flat.data(), v.size(), 3);
+      for (int c = 0; c < n; ++c) flat[n * i + static_cast<std::size_t>(c)] = v[i][c];
+    write_array(io_, file_, path, flat.data(), v.size(), n);
   }
   template <class M>
   void matrix(const char* path, const M& m, const char*) {  // row-major, so data() is the n x 3 layout
@@ -729,10 +756,13 @@ class Reader {
   void array(const char* path, std::vector<T>& out, const char* tag) {
     out = read_flat<T>(path, 0, tag);
   }
-  void vec3(const char* path, std::vector<Vec3>& out, const char* tag) {
-    const std::vector<double> flat = read_flat<double>(path, 3, tag);
-    out.resize(flat.size() / 3);
-    for (std::size_t i = 0; i < out.size(); ++i) out[i] = Vec3(flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]);
+  template <class E>
+  void vecs(const char* path, std::vector<E>& out, const char* tag) {
+    constexpr int n = E::RowsAtCompileTime;
+    const std::vector<double> flat = read_flat<double>(path, n, tag);
+    out.resize(flat.size() / n);
+    for (std::size_t i = 0; i < out.size(); ++i)
+      for (int c = 0; c < n; ++c) out[i][c] = flat[n * i + static_cast<std::size_t>(c)];
   }
   template <class M>
   void matrix(const char* path, M& out, const char* tag) {

@@ -7,6 +7,9 @@
 #include "wearstep/core/error.hpp"
 #include "wearstep/physics/contact_law.hpp"
 #include "wearstep/physics/contact_point.hpp"
+#include "wearstep/physics/rotation.hpp"
+
+#include <omp.h>
 
 namespace wearstep {
 
@@ -28,6 +31,20 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     slot_count_[b].assign(n_, 0);
   }
   hits_.resize(n_ * max_blade_contacts_per_particle);
+  sq_ = scene.superquadric;
+  if (sq_) {
+    shape_.resize(n_);
+    q_.resize(n_);
+    omega_body_.assign(n_, Vec3::Zero());
+    w_half_.assign(n_, Vec3::Zero());
+    for (std::size_t p = 0; p < n_; ++p) {
+      const Vec4& sh = P.shape[p];
+      shape_[p] = SuperQuadric{sh[0], sh[1], sh[2], sh[3]};
+      const Vec4& o = P.orientation[p];
+      q_[p] = Quat(o[0], o[1], o[2], o[3]);
+    }
+    thread_counters_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
+  }
 
   rebuild_neighbours();
   // Pair histories: both lists are sorted by (a, b); walk them together.
@@ -41,6 +58,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
                   " does not match particles in range: the checkpoint is inconsistent");
     }
     pair_xi_[k] = H.xi_m[h];
+    if (h < H.warm_start.size()) pair_warm_[k] = H.warm_start[h];
     pair_active_[k] = 1;
   }
   const auto& W = s_.wall_history;
@@ -67,9 +85,11 @@ void Engine::rebuild_neighbours() {
   PairList old = pairs_;
   std::vector<Vec3> old_xi = pair_xi_;
   std::vector<std::uint8_t> old_active = pair_active_;
+  std::vector<Vec3> old_warm = pair_warm_;
   build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_);
   const std::size_t m = pairs_.size();
   pair_xi_.assign(m, Vec3::Zero());
+  pair_warm_.assign(m, Vec3::Zero());
   pair_active_.assign(m, 0);
   pair_force_.assign(m, Vec3::Zero());
   pair_torque_i_.assign(m, Vec3::Zero());
@@ -82,6 +102,7 @@ void Engine::rebuild_neighbours() {
     }
     if (o < old.size() && old.i[o] == pairs_.i[k] && old.j[o] == pairs_.j[k]) {
       pair_xi_[k] = old_xi[o];
+      pair_warm_[k] = old_warm[o];
       pair_active_[k] = old_active[o];
       ++o;
     }
@@ -254,6 +275,10 @@ void Engine::reduce_blade_tally() {
 }
 
 void Engine::step(double blade_angle_after_rad) {
+  if (sq_) {
+    step_superquadric(blade_angle_after_rad);
+    return;
+  }
   auto& P = s_.particles;
   const double dt = scene_.dt_s, half = 0.5 * dt;
   double max_disp2 = 0.0;
@@ -261,7 +286,7 @@ void Engine::step(double blade_angle_after_rad) {
 #pragma omp parallel for schedule(static) reduction(max : max_disp2)
   for (std::size_t p = 0; p < n_; ++p) {
     const Vec3 a = P.force_N[p] / P.mass_kg[p];
-    const Vec3 alpha = P.torque_N_m[p] / P.inertia_kg_m2[p];
+    const Vec3 alpha = P.torque_N_m[p] / P.inertia_kg_m2[p].x();
     P.v_m_s[p] += half * a;
     P.omega_rad_s[p] += half * alpha;
     P.x_m[p] += dt * P.v_m_s[p];
@@ -280,10 +305,15 @@ void Engine::step(double blade_angle_after_rad) {
     P.force_N[p] = f_new_[p];
     P.torque_N_m[p] = t_new_[p];
     P.v_m_s[p] += half * f_new_[p] / P.mass_kg[p];
-    P.omega_rad_s[p] += half * t_new_[p] / P.inertia_kg_m2[p];
+    P.omega_rad_s[p] += half * t_new_[p] / P.inertia_kg_m2[p].x();
     max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
   }
   reduce_blade_tally();
+  finish_step(max_speed2);
+}
+
+void Engine::finish_step(double max_speed2) {
+  const double dt = scene_.dt_s;
   const double max_speed = std::sqrt(max_speed2);
   counters_.max_speed_m_s = std::max(counters_.max_speed_m_s, max_speed);
   if (scene_.speed_limit_m_s > 0.0 && !(max_speed <= scene_.speed_limit_m_s)) {
@@ -306,6 +336,7 @@ void Engine::store_histories() const {
     H.id_a.push_back(pairs_.i[k]);
     H.id_b.push_back(pairs_.j[k]);
     H.xi_m.push_back(pair_xi_[k]);
+    H.warm_start.push_back(pair_warm_[k]);
   }
   WallHistory& W = s_.wall_history;
   W = WallHistory{};

@@ -6,6 +6,7 @@
 #include "wearstep/core/error.hpp"
 #include "wearstep/core/random.hpp"
 #include "wearstep/geometry/blade_mesh.hpp"
+#include "wearstep/shape/superquadric.hpp"
 #include "wearstep/sim/diagnostics.hpp"
 #include "wearstep/sim/engine.hpp"
 #include "wearstep/sim/scene.hpp"
@@ -18,16 +19,40 @@ void place_particles(const Case& c, State& s) {
   const auto n = static_cast<std::size_t>(c.particles.count);
   auto& P = s.particles;
   P.resize(n);
+  const ParticleSpec& ps = c.particles;
+  const auto draw = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
+  // Lattice spacing: the largest diameter, or for super-quadrics the largest bounding sphere.
+  double d_max = ps.d_max_m;
+  if (ps.superquadric()) d_max = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double d = c.particles.d_min_m + (c.particles.d_max_m - c.particles.d_min_m) * rng.uniform();
-    const double r = 0.5 * d;
+    const double d = draw(ps.d_min_m, ps.d_max_m);
     P.id[i] = static_cast<std::int64_t>(i);
-    P.radius_m[i] = r;
-    P.mass_kg[i] = c.particles.density_kg_m3 * sphere_volume_m3(r);
-    P.inertia_kg_m2[i] = 0.4 * P.mass_kg[i] * r * r;
+    if (!ps.superquadric()) {
+      const double r = 0.5 * d;
+      P.radius_m[i] = r;
+      P.mass_kg[i] = ps.density_kg_m3 * sphere_volume_m3(r);
+      P.inertia_kg_m2[i] = Vec3::Constant(0.4 * P.mass_kg[i] * r * r);
+      P.shape[i] = Vec4(r, r, r, 2.0);
+      continue;
+    }
+    // d is the equivalent-volume diameter; shape, then a uniformly random orientation
+    // (Shoemake's method: three uniforms give a uniform unit quaternion).
+    const double m = draw(ps.blockiness_min, ps.blockiness_max);
+    const double b_over_a = draw(ps.aspect_b_min, ps.aspect_b_max);
+    const double c_over_a = draw(ps.aspect_c_min, ps.aspect_c_max);
+    const SuperQuadric sq = superquadric_from_equivalent_diameter(d, b_over_a, c_over_a, m);
+    P.radius_m[i] = superquadric_bounding_radius_m(sq);
+    P.mass_kg[i] = ps.density_kg_m3 * superquadric_volume_m3(sq);
+    P.inertia_kg_m2[i] = superquadric_principal_inertia_kg_m2(sq, ps.density_kg_m3);
+    P.shape[i] = Vec4(sq.a_m, sq.b_m, sq.c_m, sq.m);
+    const double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
+    const double s1 = std::sqrt(1.0 - u1), s2 = std::sqrt(u1);
+    P.orientation[i] = Vec4(s2 * std::cos(2.0 * pi * u3), s1 * std::sin(2.0 * pi * u2), s1 * std::cos(2.0 * pi * u2),
+                            s2 * std::sin(2.0 * pi * u3));
+    P.orientation[i].normalize();
+    d_max = std::max(d_max, 2.0 * P.radius_m[i]);
   }
   // Square lattice with spacing 1.1 d_max; jitter of +-0.04 d_max keeps neighbours apart.
-  const double d_max = c.particles.d_max_m;
   const double spacing = 1.1 * d_max;
   const double jitter = 0.04 * d_max;
   const double reach = 0.5 * c.bowl.diameter_m - 0.5 * d_max - jitter - 0.02 * d_max;

@@ -26,6 +26,13 @@ Scene make_scene(const Case& c, const State& s, double dt_s) {
   scene.speed_limit_m_s = 10.0 * (tip_m_s + std::sqrt(2.0 * c.gravity_m_s2 * c.bowl.diameter_m));
   scene.has_blade = s.blade.F.rows() > 0;
   if (scene.has_blade) scene.blade = std::make_shared<SphereMeshContacts>(s.blade.V_m, s.blade.F, r_max);
+  scene.superquadric = c.particles.superquadric();
+  scene.sq_options.tolerance = c.superquadric.tolerance;
+  scene.sq_options.max_iterations = static_cast<int>(c.superquadric.max_iterations);
+  scene.sq_options.max_fallback_iterations = static_cast<int>(c.superquadric.fallback_max_iterations);
+  scene.sq_max_failure_rate = c.superquadric.max_failure_rate;
+  if (scene.has_blade && scene.superquadric)
+    scene.blade_adjacency = std::make_shared<MeshAdjacency>(build_mesh_adjacency(s.blade.V_m, s.blade.F));
   return scene;
 }
 

@@ -1,11 +1,13 @@
 #include "wearstep/sim/time_step.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "wearstep/core/error.hpp"
 #include "wearstep/core/types.hpp"
 #include "wearstep/physics/contact_law.hpp"
+#include "wearstep/shape/superquadric.hpp"
 
 namespace wearstep {
 
@@ -32,9 +34,38 @@ TimeStepInfo derive_time_step(const Case& c, bool allow_unstable) {
   t.stability_limit_s = std::min({crit(omega_pp, gamma_pp), crit(omega_w, gamma_w),
                                   crit(omega_t_pp, gt_pp), crit(std::sqrt(3.5 * k_t / m_min), c.contact.tangential_damping * gamma_w)});
 
+  // Super-quadrics: the normal spring also turns an elongated particle, since the normal misses
+  // the centre: omega^2 = k_n (1/m + sum_k (r x n)_k^2 / I_k) per body (PHYSICS.md section 2).
+  // Bound: |(r x n)_x| <= sqrt(b^2 + c^2) (and so on), and |r x n| <= R (bounding radius), over
+  // a 5 x 5 x 5 grid of the case's shape ranges at the smallest size.
+  double r_small = r_min;
+  if (c.particles.superquadric()) {
+    const ParticleSpec& ps = c.particles;
+    const auto lerp = [](double lo, double hi, int i) { return lo + (hi - lo) * i / 4.0; };
+    for (int ib = 0; ib <= 4; ++ib)
+      for (int ic = 0; ic <= 4; ++ic)
+        for (int im = 0; im <= 4; ++im) {
+          const SuperQuadric sq = superquadric_from_equivalent_diameter(
+              ps.d_min_m, lerp(ps.aspect_b_min, ps.aspect_b_max, ib), lerp(ps.aspect_c_min, ps.aspect_c_max, ic),
+              lerp(ps.blockiness_min, ps.blockiness_max, im));
+          const double mass = ps.density_kg_m3 * superquadric_volume_m3(sq);
+          const Vec3 I = superquadric_principal_inertia_kg_m2(sq, ps.density_kg_m3);
+          const double a2 = sq.a_m * sq.a_m, b2 = sq.b_m * sq.b_m, c2 = sq.c_m * sq.c_m;
+          const double R = superquadric_bounding_radius_m(sq);
+          const double per_axis = (b2 + c2) / I.x() + (a2 + c2) / I.y() + (a2 + b2) / I.z();
+          const double rot = mass * std::min(per_axis, R * R / I.minCoeff());  // (|r x n|^2 / I) / (1 / m)
+          t.rotation_factor = std::max(t.rotation_factor, rot);
+          r_small = std::min({r_small, sq.a_m, sq.b_m, sq.c_m});
+        }
+    // Same smallest mass (d_min is the equivalent-volume diameter); each body adds its rotation.
+    const double f = std::sqrt(1.0 + t.rotation_factor);
+    t.rotation_limit_s = std::min(crit(f * omega_pp, gamma_pp), crit(f * omega_w, gamma_w));
+    t.stability_limit_s = std::min(t.stability_limit_s, t.rotation_limit_s);
+  }
+
   t.tip_speed_m_s = c.blade_omega_rad_s() * 0.5 * c.blade_length_m();
   const double v_rel_max = 2.0 * t.tip_speed_m_s;  // a particle may meet the blade head-on at blade speed
-  t.tunnelling_limit_s = v_rel_max > 0.0 ? 0.1 * r_min / v_rel_max : INFINITY;
+  t.tunnelling_limit_s = v_rel_max > 0.0 ? 0.1 * r_small / v_rel_max : INFINITY;
   t.peak_overlap_m = t.tip_speed_m_s * std::sqrt(m_min / k);
 
   t.window_s = c.blade.rpm > 0.0 ? c.time.window_revolutions * 60.0 / c.blade.rpm : 0.0;
@@ -45,8 +76,11 @@ TimeStepInfo derive_time_step(const Case& c, bool allow_unstable) {
   msg.precision(4);
   if (!allow_unstable && t.dt_s > t.stability_limit_s) {
     msg << c.source << ": time step " << t.dt_s << " s is above the stability limit " << t.stability_limit_s
-        << " s (2/omega (sqrt(1+gamma^2) - gamma) for k_n = " << k << " N/m and the smallest particles); "
-        << "raise time.steps_per_collision or lower time.dt_s";
+        << " s (2/omega (sqrt(1+gamma^2) - gamma) for k_n = " << k << " N/m and the smallest particles";
+    if (t.rotation_limit_s > 0.0 && t.rotation_limit_s <= t.stability_limit_s)
+      msg << ", set by the rotation the normal spring drives in elongated super-quadrics: omega^2 = k_n (1/m + |r x n|^2/I), "
+          << "up to " << 1.0 + t.rotation_factor << " times k_n/m";
+    msg << "); raise time.steps_per_collision or lower time.dt_s";
     throw CaseError(msg.str());
   }
   if (!allow_unstable && t.dt_s > t.tunnelling_limit_s) {

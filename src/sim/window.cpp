@@ -1,5 +1,6 @@
 #include "wearstep/sim/window.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -23,6 +24,34 @@ void start_new_window(const Case& c, State& s) {
   k.torque_impulse_N_m_s = 0.0;
   s.tally.resize(static_cast<std::size_t>(s.blade.F.rows()));
   s.series = BladeSeries{};
+  s.contact_stats = ContactStats{};
+}
+
+ContactStats add_stats(const ContactStats& a, const ContactCounters& b) {
+  ContactStats r = a;
+  r.evaluated += b.evaluated;
+  r.touching += b.touching;
+  r.fast_iterations += b.fast_iterations;
+  r.fallbacks += b.fallbacks;
+  r.failures += b.failures;
+  r.worst_residual = std::max(r.worst_residual, b.worst_residual);
+  return r;
+}
+
+// Stops the window when super-quadric contact detection fails too often: the forces would
+// come from unconverged contacts, and a checkpoint built on them would be garbage.
+void check_failure_rate(const Case& c, const ContactStats& st, bool final) {
+  if (st.evaluated == 0 || (!final && st.evaluated < 1000)) return;
+  const double rate = static_cast<double>(st.failures) / static_cast<double>(st.evaluated);
+  if (!(rate > c.superquadric.max_failure_rate)) return;
+  std::ostringstream msg;
+  msg.precision(3);
+  msg << "super-quadric contact detection failed in " << st.failures << " of " << st.evaluated
+      << " searches (rate " << rate << " > superquadric.max_failure_rate = " << c.superquadric.max_failure_rate
+      << "; fallback ran in " << st.fallbacks << ", worst residual " << st.worst_residual
+      << "): the step stops without writing a checkpoint; raise superquadric.max_iterations or "
+      << "superquadric.fallback_max_iterations, loosen superquadric.tolerance, or use less extreme shapes";
+  throw Error(msg.str());
 }
 
 // Ends a block of the window: its energies go into the sum of squares.
@@ -81,6 +110,8 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
       s.series.power_W.push_back(-torque * omega);
     }
     ++result.steps;
+    if (scene.superquadric && result.steps % 500 == 0)
+      check_failure_rate(c, add_stats(s.contact_stats, engine.counters().shape), false);
     if (options.progress && (result.steps % options.progress_every == 0 || done == target)) {
       options.progress(Progress{"window", result.steps, target - first, static_cast<double>(done) / static_cast<double>(total),
                                 static_cast<std::int64_t>(s.particles.size())});
@@ -91,6 +122,8 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
   result.window_complete = k.window_steps_done == total;
   if (result.window_complete) ++k.step_index;
   result.counters = engine.counters();
+  s.contact_stats = add_stats(s.contact_stats, result.counters.shape);
+  if (scene.superquadric) check_failure_rate(c, s.contact_stats, true);
   // Overlaps that approach the clearance let particles squeeze into the gap under the blade
   // or beside its tips: the springs are too soft for this speed.
   const double clearance = std::min(c.blade.floor_clearance_m, c.blade.wall_clearance_m);

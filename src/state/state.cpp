@@ -6,7 +6,9 @@ void ParticleArrays::resize(std::size_t n) {
   id.resize(n);
   radius_m.resize(n);
   mass_kg.resize(n);
-  inertia_kg_m2.resize(n);
+  inertia_kg_m2.resize(n, Vec3::Zero());
+  shape.resize(n, Vec4(0.0, 0.0, 0.0, 2.0));
+  orientation.resize(n, Vec4(1.0, 0.0, 0.0, 0.0));
   x_m.resize(n, Vec3::Zero());
   v_m_s.resize(n, Vec3::Zero());
   omega_rad_s.resize(n, Vec3::Zero());

@@ -48,6 +48,11 @@ class SphereMeshContacts {
   // Cheap rejection: false when the sphere cannot touch the mesh at all.
   bool may_touch(const Vec3& centre_m, double radius_m) const;
 
+  // Broad phase alone, for other particle shapes: the triangles whose bounding box comes within
+  // radius_m of the centre (radius_m <= max radius: a bounding sphere), ascending by index.
+  // Writes at most max_out; returns their number (throws Error if more would be needed).
+  int candidates(const Vec3& centre_m, double radius_m, std::int32_t* out, int max_out) const;
+
   const MatrixX3d& V() const { return V_; }
   const MatrixX3i& F() const { return F_; }
 

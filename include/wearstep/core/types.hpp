@@ -8,6 +8,7 @@
 namespace wearstep {
 
 using Vec3 = Eigen::Vector3d;
+using Vec4 = Eigen::Vector4d;
 using Quat = Eigen::Quaterniond;
 // Triangle meshes in libigl style: V is #V x 3 vertex positions, F is #F x 3 vertex indices
 // (counter-clockwise seen from outside, so (v1-v0) x (v2-v0) points outward).

@@ -24,11 +24,25 @@ struct BladeSpec {
 };
 
 struct ParticleSpec {
-  std::string shape = "sphere";     // "sphere" (super-quadrics come later)
+  std::string shape = "sphere";     // "sphere" or "superquadric"
   std::int64_t count = 0;
-  double d_min_m = 0.0;             // diameter, uniform distribution in [d_min, d_max]
-  double d_max_m = 0.0;
+  double d_min_m = 0.0;             // diameter, uniform distribution in [d_min, d_max]; super-quadrics:
+  double d_max_m = 0.0;             // the equivalent-volume diameter (6 V / pi)^(1/3)
   double density_kg_m3 = 0.0;
+  // Super-quadric shapes, each drawn uniformly in [min, max] (paper eq 4: 2.5 < m < 6,
+  // 0.5 < b/a, c/a < 1).
+  double blockiness_min = 2.5, blockiness_max = 6.0;
+  double aspect_b_min = 0.5, aspect_b_max = 1.0;
+  double aspect_c_min = 0.5, aspect_c_max = 1.0;
+  bool superquadric() const { return shape == "superquadric"; }
+};
+
+// Super-quadric contact detection (contact/superquadric_contact.hpp).
+struct SuperquadricSpec {
+  double tolerance = 1e-10;            // Newton decrement relative to the smallest half-extent
+  std::int64_t max_iterations = 40;
+  std::int64_t fallback_max_iterations = 120;
+  double max_failure_rate = 1e-3;      // failures / evaluated above which a step stops
 };
 
 struct ContactSpec {
@@ -73,6 +87,7 @@ struct Case {
   TimeSpec time;
   InitSpec init;
   WearSpec wear;
+  SuperquadricSpec superquadric;
   double gravity_m_s2 = 9.81;        // [gravity] g, acting along -z
   double skin_fraction = 0.2;        // [neighbour] skin: Verlet-list margin as a fraction of d_max
 

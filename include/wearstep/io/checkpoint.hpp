@@ -7,7 +7,7 @@
 namespace wearstep {
 
 inline constexpr const char* checkpoint_format_name = "wearstep-checkpoint";
-inline constexpr int checkpoint_format_version = 1;
+inline constexpr int checkpoint_format_version = 2;  // 2: shapes, orientations, principal inertia, warm starts, contact stats
 
 // Writes `state` to `path` atomically: the data go to a temporary file beside `path`, which is
 // flushed, closed and renamed into place. Throws Error if `path` exists and !overwrite.

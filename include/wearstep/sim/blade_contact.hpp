@@ -4,6 +4,7 @@
 // particle near the blade; a free function so tests can drive it with prescribed motion.
 #include <cstdint>
 
+#include "wearstep/contact/superquadric_contact.hpp"
 #include "wearstep/core/types.hpp"
 #include "wearstep/sim/scene.hpp"
 
@@ -35,6 +36,14 @@ struct SphereMotion {       // the particle, bowl frame
   double radius_m, mass_kg;
 };
 
+struct ShapeMotion {        // a super-quadric particle, bowl frame
+  Vec3 x_m;
+  Quat q;                                // body -> bowl frame
+  Vec3 v_m_s, omega_rad_s;               // predicted end-of-step velocities (dashpots)
+  Vec3 v_half_m_s, omega_half_rad_s;     // half-step velocities
+  double bounding_radius_m, mass_kg;
+};
+
 // Finds the sphere's blade contacts with the blade at `angle_rad`, inherits springs from
 // `old_slots` (same owning triangle first, else the closest normal with cos > 0.5, so a particle
 // sliding across the triangles of one face keeps its spring), applies the wall law, and writes
@@ -42,5 +51,12 @@ struct SphereMotion {       // the particle, bowl frame
 // Throws Error when more than max_blade_contacts_per_particle contacts are found.
 int blade_contacts(const Scene& scene, double angle_rad, const SphereMotion& p, const BladeSlot* old_slots,
                    int n_old, BladeSlot* new_slots, BladeHit* hits, Vec3& force_N, Vec3& torque_N_m);
+
+// The same for a super-quadric: candidates from the blade's grid within the bounding radius,
+// contacts by superquadric_mesh_contacts (one per flat face, edge or corner), the contact point
+// where it reports it. Counts its narrow-phase calls in `counters`.
+int blade_contacts_superquadric(const Scene& scene, double angle_rad, const SuperQuadric& shape, const ShapeMotion& p,
+                                const BladeSlot* old_slots, int n_old, BladeSlot* new_slots, BladeHit* hits,
+                                Vec3& force_N, Vec3& torque_N_m, ContactCounters& counters);
 
 }  // namespace wearstep

@@ -24,6 +24,8 @@ struct EngineCounters {
   double max_overlap_particle_m = 0.0;
   double max_overlap_wall_m = 0.0;     // floor and cylinder
   double max_overlap_blade_m = 0.0;
+  // Super-quadric contact detection (zero for spheres).
+  ContactCounters shape;
 };
 
 class Engine {
@@ -46,6 +48,11 @@ class Engine {
   void compute_pair_forces();
   void compute_particle_forces(double angle_rad);
   void reduce_blade_tally();
+  // Super-quadric path: orientation integration and shape contacts.
+  void step_superquadric(double blade_angle_after_rad);
+  void compute_pair_forces_sq();
+  void compute_particle_forces_sq(double angle_rad);
+  void finish_step(double max_speed2);  // health check and step count
 
   const Scene& scene_;
   State& s_;
@@ -58,6 +65,17 @@ class Engine {
   std::vector<Vec3> x_at_build_;
   std::vector<Vec3> pair_xi_, pair_force_, pair_torque_i_, pair_torque_j_;
   std::vector<std::uint8_t> pair_active_;
+  std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (normal in i's body frame)
+  // Super-quadric particles: shapes, orientations and body-frame angular velocities in flight.
+  bool sq_ = false;
+  std::vector<SuperQuadric> shape_;
+  std::vector<Quat> q_;
+  std::vector<Vec3> omega_body_;
+  std::vector<Vec3> w_half_;
+  struct alignas(64) PaddedCounters {
+    ContactCounters c;
+  };
+  std::vector<PaddedCounters> thread_counters_;  // one per thread, on separate cache lines
   // Walls.
   std::vector<Vec3> xi_floor_, xi_cyl_;
   std::vector<std::uint8_t> floor_active_, cyl_active_;

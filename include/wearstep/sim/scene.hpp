@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "wearstep/contact/sphere_mesh.hpp"
+#include "wearstep/contact/superquadric_contact.hpp"
 #include "wearstep/core/types.hpp"
 #include "wearstep/physics/contact_law.hpp"
 
@@ -24,6 +25,11 @@ struct Scene {
   bool has_blade = true;
   double blade_omega_rad_s = 0.0;  // +z, counter-clockwise seen from above
   std::shared_ptr<const SphereMeshContacts> blade;  // blade mesh in the blade frame
+  // Super-quadric particles (false: spheres, the fast path with no orientation work).
+  bool superquadric = false;
+  ShapeContactOptions sq_options;
+  double sq_max_failure_rate = 1e-3;  // failed searches / evaluated above which a step stops
+  std::shared_ptr<const MeshAdjacency> blade_adjacency;  // for superquadric_mesh_contacts
   // A particle faster than this means the integration has gone unstable (a time step above the
   // stability limit makes speeds grow exponentially): the step stops instead of writing it.
   // 0: no check.

@@ -11,7 +11,9 @@ struct TimeStepInfo {
   double collision_time_s = 0.0;     // t_c of the shortest contact: two smallest particles
   double dt_rule_s = 0.0;            // t_c / steps_per_collision, or the forced time.dt_s
   double stability_limit_s = 0.0;    // central-difference limit of the stiffest single contact
-  double tunnelling_limit_s = 0.0;   // 0.1 r_min / (2 v_tip): blade-relative travel per step
+  double rotation_limit_s = 0.0;     // super-quadrics: the limit with rotation driven by the normal spring (0: spheres)
+  double rotation_factor = 0.0;      // super-quadrics: largest m |r x n|^2 / I over the shape ranges
+  double tunnelling_limit_s = 0.0;   // 0.1 r_min / (2 v_tip): blade-relative travel per step (r_min: smallest half-extent)
   double tip_speed_m_s = 0.0;
   double peak_overlap_m = 0.0;       // particle-blade overlap at tip speed, smallest particle
   double window_s = 0.0;             // duration of one wear window

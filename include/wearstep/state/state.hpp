@@ -6,19 +6,25 @@
 #include <vector>
 
 #include "wearstep/core/types.hpp"
+#include "wearstep/shape/superquadric.hpp"
 
 namespace wearstep {
 
 // Particle state as a structure of arrays, indexed 0..n-1. `id` is the stable identity used
 // by contact histories; in this version particles are never reordered, so id[i] == i.
+// Shapes: spheres (shape (r, r, r, 2), orientation identity and never integrated: a sphere's
+// orientation does not act on anything) or super-quadrics |x/a|^m + |y/b|^m + |z/c|^m = 1 in
+// the body frame (shape (a, b, c, m)), turned by `orientation` (body -> bowl frame).
 struct ParticleArrays {
   std::vector<std::int64_t> id;
-  std::vector<double> radius_m;
+  std::vector<double> radius_m;        // sphere radius; super-quadric: bounding radius (neighbour search)
   std::vector<double> mass_kg;
-  std::vector<double> inertia_kg_m2;   // sphere: 2/5 m r^2 (scalar)
+  std::vector<Vec3> inertia_kg_m2;     // principal moments, body frame (sphere: 2/5 m r^2 on each axis)
+  std::vector<Vec4> shape;             // (a_m, b_m, c_m, m): half-extents and blockiness
+  std::vector<Vec4> orientation;       // unit quaternion (w, x, y, z), body -> bowl frame
   std::vector<Vec3> x_m;               // centre position, bowl frame
   std::vector<Vec3> v_m_s;             // velocity
-  std::vector<Vec3> omega_rad_s;       // angular velocity
+  std::vector<Vec3> omega_rad_s;       // angular velocity, bowl frame
   std::vector<Vec3> force_N;           // total force of the last force evaluation (velocity Verlet carries it)
   std::vector<Vec3> torque_N_m;        // total torque of the last force evaluation
 
@@ -26,10 +32,24 @@ struct ParticleArrays {
   void resize(std::size_t n);
 };
 
+// The shape and orientation of particle i as the contact code takes them.
+inline SuperQuadric particle_shape(const ParticleArrays& p, std::size_t i) {
+  const Vec4& s = p.shape[i];
+  return SuperQuadric{s[0], s[1], s[2], s[3]};
+}
+inline Quat particle_orientation(const ParticleArrays& p, std::size_t i) {
+  const Vec4& o = p.orientation[i];
+  return Quat(o[0], o[1], o[2], o[3]);
+}
+
 // Tangential-spring histories of particle-particle contacts, sorted by (id_a, id_b), id_a < id_b.
 struct PairHistory {
   std::vector<std::int64_t> id_a, id_b;
   std::vector<Vec3> xi_m;              // tangential spring displacement, bowl frame
+  // Super-quadric pairs: the contact normal of the last step in a's body frame, the warm start
+  // of the next contact search (zero for spheres). Part of the state: a restart must search
+  // from the same start to land on the same bits.
+  std::vector<Vec3> warm_start;
   std::size_t size() const { return id_a.size(); }
 };
 
@@ -70,6 +90,17 @@ struct Tally {
   std::int64_t blocks_done = 0;
   void resize(std::size_t n_triangles);
   void clear();
+};
+
+// Super-quadric contact detection over the current window (all contacts: pairs, walls, blade),
+// accumulated across invocations of a split window; reset when a window starts.
+struct ContactStats {
+  std::int64_t evaluated = 0;          // narrow-phase calls past the cheap rejection
+  std::int64_t touching = 0;
+  std::int64_t fast_iterations = 0;    // Newton iterations, summed
+  std::int64_t fallbacks = 0;          // calls where the fallback (EPA) ran
+  std::int64_t failures = 0;           // calls where the fallback too missed its tolerance
+  double worst_residual = 0.0;         // largest residual (overlap error / smallest half-extent)
 };
 
 // Blade torque and power samples over the window (for inspect and plots).
@@ -133,6 +164,7 @@ struct State {
   BladeSeries series;
   WearState wear;
   RunClock clock;
+  ContactStats contact_stats;
   Provenance provenance;               // never decides the trajectory
 };
 

@@ -1,0 +1,223 @@
+// The engine's super-quadric path: the same velocity-Verlet loop as for spheres, plus the
+// orientation (rotation_drift / rotation_kick, physics/rotation.hpp) and shape contacts
+// (contact/superquadric_contact.hpp). Forces are reduced in the same fixed order as for spheres,
+// so results do not depend on the thread count.
+//
+// Angular velocity: the state holds it in the bowl frame (as for spheres); the integrator works
+// with the body-frame value, converted at the start of each step. The conversion is part of
+// every step, so a run split into invocations does exactly the same arithmetic.
+#include <algorithm>
+#include <cmath>
+
+#include <omp.h>
+
+#include "wearstep/core/error.hpp"
+#include "wearstep/physics/contact_law.hpp"
+#include "wearstep/physics/contact_point.hpp"
+#include "wearstep/physics/rotation.hpp"
+#include "wearstep/sim/engine.hpp"
+
+namespace wearstep {
+
+void Engine::compute_pair_forces_sq() {
+  const auto& P = s_.particles;
+  const ContactLaw& law = scene_.particle_law;
+  const ShapeContactOptions& opts = scene_.sq_options;
+  const double dt = scene_.dt_s;
+  const std::size_t m = pairs_.size();
+  std::int64_t touching = 0;
+  double max_overlap = counters_.max_overlap_particle_m;
+#pragma omp parallel reduction(+ : touching) reduction(max : max_overlap)
+  {
+    ContactCounters& cc = thread_counters_[static_cast<std::size_t>(omp_get_thread_num())].c;
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
+      const Vec3 d = P.x_m[a] - P.x_m[b];
+      const double r_sum = P.radius_m[a] + P.radius_m[b];  // bounding spheres
+      bool hit = false;
+      ShapeContact c;
+      if (d.squaredNorm() < r_sum * r_sum) {
+        const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
+        c = superquadric_pair_contact(shape_[a], P.x_m[a], q_[a], shape_[b], P.x_m[b], q_[b], opts, warm, &cc);
+        hit = c.touching;
+      }
+      if (!hit) {
+        // A pair that is not touching keeps neither spring nor warm start: what the checkpoint
+        // stores (active pairs only) is then all the state there is.
+        pair_active_[k] = 0;
+        pair_xi_[k].setZero();
+        pair_warm_[k].setZero();
+        continue;
+      }
+      ++touching;
+      max_overlap = std::max(max_overlap, c.overlap_m);
+      const Vec3& n = c.normal;  // from b towards a
+      const Vec3 arm_a = c.point_m - P.x_m[a], arm_b = c.point_m - P.x_m[b];
+      ContactInput in;
+      in.overlap_m = c.overlap_m;
+      in.normal = n;
+      in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) - point_velocity(arm_b, v_pred_[b], w_pred_[b]);
+      in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_[a]) - point_velocity(arm_b, P.v_m_s[b], w_half_[b]);
+      in.xi_m = pair_xi_[k];
+      in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
+      const ContactOutput out = linear_spring_dashpot(law, in, dt);
+      pair_xi_[k] = out.xi_m;
+      pair_warm_[k] = c.warm_start;
+      pair_active_[k] = 1;
+      pair_force_[k] = out.force_N;
+      pair_torque_i_[k] = arm_a.cross(out.force_N);
+      pair_torque_j_[k] = arm_b.cross(Vec3(-out.force_N));
+    }
+  }
+  counters_.pair_contacts += touching;
+  counters_.max_overlap_particle_m = max_overlap;
+}
+
+void Engine::compute_particle_forces_sq(double angle_rad) {
+  const auto& P = s_.particles;
+  const double dt = scene_.dt_s;
+  const ContactLaw& wall = scene_.wall_law;
+  const int old = cur_, nxt = 1 - cur_;
+  std::int64_t wall_count = 0, blade_count = 0;
+  int too_many_blade_contacts = 0;
+  double max_wall_overlap = counters_.max_overlap_wall_m;
+
+#pragma omp parallel reduction(+ : wall_count, blade_count) reduction(max : too_many_blade_contacts, max_wall_overlap)
+  {
+    ContactCounters& cc = thread_counters_[static_cast<std::size_t>(omp_get_thread_num())].c;
+#pragma omp for schedule(static)
+    for (std::size_t p = 0; p < n_; ++p) {
+      const double R = P.radius_m[p];  // bounding radius
+      const double m = P.mass_kg[p];
+      const Vec3& x = P.x_m[p];
+      Vec3 f = m * scene_.gravity_m_s2;
+      Vec3 t = Vec3::Zero();
+      for (std::int32_t e = incidence_.start[p]; e < incidence_.start[p + 1]; ++e) {
+        const std::int32_t k = incidence_.pair[e];
+        if (!pair_active_[k]) continue;
+        if (incidence_.first[e]) {
+          f += pair_force_[k];
+          t += pair_torque_i_[k];
+        } else {
+          f -= pair_force_[k];
+          t += pair_torque_j_[k];
+        }
+      }
+      auto apply_wall = [&](const ShapeContact& c, Vec3& xi) {
+        const Vec3 arm = c.point_m - x;
+        ContactInput in;
+        in.overlap_m = c.overlap_m;
+        in.normal = c.normal;
+        in.v_rel_m_s = point_velocity(arm, v_pred_[p], w_pred_[p]);
+        in.v_drift_m_s = point_velocity(arm, P.v_m_s[p], w_half_[p]);
+        in.xi_m = xi;
+        in.m_eff_kg = m;
+        const ContactOutput out = linear_spring_dashpot(wall, in, dt);
+        xi = out.xi_m;
+        f += out.force_N;
+        t += arm.cross(out.force_N);
+      };
+      // Floor z = 0: closed form (the support point in -z).
+      bool on_floor = false;
+      if (scene_.has_floor && x.z() < R) {
+        const ShapeContact c = superquadric_plane_contact(shape_[p], x, q_[p], Vec3::Zero(), Vec3::UnitZ());
+        if (c.touching) {
+          apply_wall(c, xi_floor_[p]);
+          max_wall_overlap = std::max(max_wall_overlap, c.overlap_m);
+          on_floor = true;
+          ++wall_count;
+        }
+      }
+      if (!on_floor) xi_floor_[p].setZero();
+      floor_active_[p] = on_floor ? 1 : 0;
+      // Cylinder wall.
+      bool on_wall = false;
+      const double rho = std::hypot(x.x(), x.y());
+      if (scene_.has_cylinder && rho + R > scene_.bowl_radius_m) {
+        const ShapeContact c = superquadric_cylinder_inner_contact(shape_[p], x, q_[p], scene_.bowl_radius_m);
+        if (c.touching) {
+          apply_wall(c, xi_cyl_[p]);
+          max_wall_overlap = std::max(max_wall_overlap, c.overlap_m);
+          on_wall = true;
+          ++wall_count;
+        }
+      }
+      if (!on_wall) xi_cyl_[p].setZero();
+      cyl_active_[p] = on_wall ? 1 : 0;
+      // Blade.
+      std::uint8_t n_new = 0;
+      if (scene_.has_blade) {
+        try {
+          const int found = blade_contacts_superquadric(
+              scene_, angle_rad, shape_[p], ShapeMotion{x, q_[p], v_pred_[p], w_pred_[p], P.v_m_s[p], w_half_[p], R, m},
+              &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
+              &slot_[nxt][p * max_blade_contacts_per_particle], &hits_[p * max_blade_contacts_per_particle], f, t, cc);
+          n_new = static_cast<std::uint8_t>(found);
+          blade_count += found;
+        } catch (...) {
+          too_many_blade_contacts = 1;
+        }
+      }
+      slot_count_[nxt][p] = n_new;
+      f_new_[p] = f;
+      t_new_[p] = t;
+    }
+  }
+  cur_ = nxt;
+  if (too_many_blade_contacts) {
+    throw Error("a particle touches the blade at more than " + std::to_string(max_blade_contacts_per_particle) +
+                " places at once: the blade mesh is folded or the particle squeezed into it");
+  }
+  counters_.max_overlap_wall_m = max_wall_overlap;
+  counters_.wall_contacts += wall_count + blade_count;
+  counters_.blade_contacts += blade_count;
+}
+
+void Engine::step_superquadric(double blade_angle_after_rad) {
+  auto& P = s_.particles;
+  const double dt = scene_.dt_s, half = 0.5 * dt;
+  double max_disp2 = 0.0;
+  // Half kick and drift of position and orientation; predicted end-of-step velocities.
+#pragma omp parallel for schedule(static) reduction(max : max_disp2)
+  for (std::size_t p = 0; p < n_; ++p) {
+    const Vec3 a = P.force_N[p] / P.mass_kg[p];
+    P.v_m_s[p] += half * a;
+    P.x_m[p] += dt * P.v_m_s[p];
+    v_pred_[p] = P.v_m_s[p] + half * a;
+    RotationState rs{q_[p], q_[p].conjugate() * P.omega_rad_s[p]};
+    const Vec3& I = P.inertia_kg_m2[p];
+    rotation_drift(rs, I, P.torque_N_m[p], dt);
+    q_[p] = rs.q;
+    omega_body_[p] = rs.omega_body_rad_s;
+    w_half_[p] = rs.q * rs.omega_body_rad_s;
+    w_pred_[p] = rs.q * rotation_predict_omega_body(rs, I, P.torque_N_m[p], dt);
+    max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
+  }
+  s_.blade.angle_rad = blade_angle_after_rad;
+  if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
+  compute_pair_forces_sq();
+  compute_particle_forces_sq(blade_angle_after_rad);
+  double max_speed2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_speed2)
+  for (std::size_t p = 0; p < n_; ++p) {
+    P.force_N[p] = f_new_[p];
+    P.torque_N_m[p] = t_new_[p];
+    P.v_m_s[p] += half * f_new_[p] / P.mass_kg[p];
+    RotationState rs{q_[p], omega_body_[p]};
+    rotation_kick(rs, P.inertia_kg_m2[p], t_new_[p], dt);
+    omega_body_[p] = rs.omega_body_rad_s;
+    P.omega_rad_s[p] = rs.q * rs.omega_body_rad_s;
+    P.orientation[p] = Vec4(rs.q.w(), rs.q.x(), rs.q.y(), rs.q.z());
+    max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
+  }
+  // Detection statistics of this step, merged in thread order (integer sums and a max).
+  for (PaddedCounters& tc : thread_counters_) {
+    counters_.shape.merge(tc.c);
+    tc.c = ContactCounters{};
+  }
+  reduce_blade_tally();
+  finish_step(max_speed2);
+}
+
+}  // namespace wearstep
