@@ -69,6 +69,9 @@ std::string join_command(const std::string& sub, const std::vector<std::string>&
 std::string format_duration(double seconds);
 double peak_memory_mib();
 
+// Prints "  checkpoint: X MiB, Y bytes per particle, written in Z s" for a file just written.
+void print_checkpoint_size(const std::string& path, std::size_t particles, double write_s);
+
 // JSON pieces for --json output: a number with 9 significant digits (null when not finite), a
 // string's escaped body, and a quoted string.
 std::string num(double v);

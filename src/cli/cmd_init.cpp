@@ -64,11 +64,14 @@ int cmd_init(const std::vector<std::string>& args) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     s.provenance = make_provenance(join_command("init", args), wall, "");
     if (const auto dir = std::filesystem::path(out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+    const auto w0 = std::chrono::steady_clock::now();
     write_checkpoint(out_path, s, force);
+    const double write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     std::printf("wrote %s: %zu particles, bed height %.2f mm, kinetic energy %.3g J, %lld settle + %lld warm-up steps, %s\n",
                 out_path.c_str(), s.particles.size(), report.bed_height_m * 1e3, report.kinetic_energy_J,
                 static_cast<long long>(report.settle_steps), static_cast<long long>(report.warmup_steps),
                 format_duration(wall).c_str());
+    if (!quiet) print_checkpoint_size(out_path, s.particles.size(), write_s);
     return exit_ok;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wearstep init: %s\n", e.what());

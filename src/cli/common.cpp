@@ -1,4 +1,6 @@
 #include <omp.h>
+
+#include <filesystem>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -138,6 +140,14 @@ void set_threads(int threads) {
 }
 
 int current_threads() { return omp_get_max_threads(); }
+
+void print_checkpoint_size(const std::string& path, std::size_t particles, double write_s) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  if (ec) return;
+  std::printf("  checkpoint: %.2f MiB, %.0f bytes per particle, written in %.2f s\n", static_cast<double>(bytes) / 1048576.0,
+              particles > 0 ? static_cast<double>(bytes) / static_cast<double>(particles) : 0.0, write_s);
+}
 
 double peak_memory_mib() {
   rusage u{};

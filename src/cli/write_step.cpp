@@ -37,7 +37,9 @@ void advance_and_write(const Case& c, State& s, const StepRequest& req) {
   s.provenance = make_provenance(req.command, wall, parent);
   s.provenance.lineage = lineage;
   if (const auto dir = std::filesystem::path(req.out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+  const auto w0 = std::chrono::steady_clock::now();
   write_checkpoint(req.out_path, s, req.force);
+  const double write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
 
   const double elapsed = s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);
   const WindowResult& w = r.window;
@@ -54,6 +56,16 @@ void advance_and_write(const Case& c, State& s, const StepRequest& req) {
     std::printf("  mean blade torque %.4g N m, mean blade power %.4g W, peak memory %.1f MiB\n",
                 elapsed > 0 ? s.clock.torque_impulse_N_m_s / elapsed : 0.0,
                 elapsed > 0 ? s.clock.blade_energy_J / elapsed : 0.0, peak_memory_mib());
+    print_checkpoint_size(req.out_path, s.particles.size(), write_s);
+    if (s.contact_stats.evaluated > 0) {
+      const ContactStats& cs = s.contact_stats;
+      const double ev = static_cast<double>(cs.evaluated);
+      std::printf("  super-quadric contacts: %lld searched, %.3g Newton iterations each, fallback %.3g%%, failed %.3g%%, "
+                  "worst residual %.3g\n",
+                  static_cast<long long>(cs.evaluated), static_cast<double>(cs.fast_iterations) / ev,
+                  100.0 * static_cast<double>(cs.fallbacks) / ev, 100.0 * static_cast<double>(cs.failures) / ev,
+                  cs.worst_residual);
+    }
   }
   if (r.wear) {
     const WearReport& x = *r.wear;

@@ -59,7 +59,8 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     }
     pair_xi_[k] = H.xi_m[h];
     if (h < H.warm_start.size()) pair_warm_[k] = H.warm_start[h];
-    pair_active_[k] = 1;
+    // Super-quadric rows may be near pairs kept only for their warm start (no spring).
+    pair_active_[k] = !sq_ || H.xi_m[h].squaredNorm() > 0.0 ? 1 : 0;
   }
   const auto& W = s_.wall_history;
   for (std::size_t h = 0; h < W.size(); ++h) {
@@ -332,7 +333,7 @@ void Engine::store_histories() const {
   PairHistory& H = s_.pair_history;
   H = PairHistory{};
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    if (!pair_active_[k]) continue;
+    if (!pair_active_[k] && pair_warm_[k].squaredNorm() == 0.0) continue;
     H.id_a.push_back(pairs_.i[k]);
     H.id_b.push_back(pairs_.j[k]);
     H.xi_m.push_back(pair_xi_[k]);

@@ -35,19 +35,22 @@ void Engine::compute_pair_forces_sq() {
       const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
       const Vec3 d = P.x_m[a] - P.x_m[b];
       const double r_sum = P.radius_m[a] + P.radius_m[b];  // bounding spheres
-      bool hit = false;
-      ShapeContact c;
-      if (d.squaredNorm() < r_sum * r_sum) {
-        const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
-        c = superquadric_pair_contact(shape_[a], P.x_m[a], q_[a], shape_[b], P.x_m[b], q_[b], opts, warm, &cc);
-        hit = c.touching;
-      }
-      if (!hit) {
-        // A pair that is not touching keeps neither spring nor warm start: what the checkpoint
-        // stores (active pairs only) is then all the state there is.
+      // Warm starts are kept exactly while the bounding spheres overlap (touching or not: a
+      // separating direction found last step usually proves separation again at once). Such
+      // pairs are always in the neighbour list, so the warm starts depend on the trajectory
+      // alone, not on when the list was rebuilt, and the checkpoint stores them all.
+      if (!(d.squaredNorm() < r_sum * r_sum)) {
         pair_active_[k] = 0;
         pair_xi_[k].setZero();
         pair_warm_[k].setZero();
+        continue;
+      }
+      const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
+      const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], q_[a], shape_[b], P.x_m[b], q_[b], opts, warm, &cc);
+      pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
+      if (!c.touching) {
+        pair_active_[k] = 0;
+        pair_xi_[k].setZero();
         continue;
       }
       ++touching;
@@ -63,7 +66,6 @@ void Engine::compute_pair_forces_sq() {
       in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
       const ContactOutput out = linear_spring_dashpot(law, in, dt);
       pair_xi_[k] = out.xi_m;
-      pair_warm_[k] = c.warm_start;
       pair_active_[k] = 1;
       pair_force_[k] = out.force_N;
       pair_torque_i_[k] = arm_a.cross(out.force_N);
