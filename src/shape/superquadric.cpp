@@ -34,7 +34,8 @@ SupportCore support_core(const SuperQuadric& s, const Vec3& d) {
   const double q = s.m / (s.m - 1.0);
   c.q = q;
   Vec3 t;
-  for (int i = 0; i < 3; ++i) t[i] = aw[i] > 0.0 ? std::pow(aw[i] / wmax, q) : 0.0;
+  // The largest term is exactly 1 (pow(1, q) = 1): skip its power.
+  for (int i = 0; i < 3; ++i) t[i] = aw[i] == wmax ? 1.0 : aw[i] > 0.0 ? std::pow(aw[i] / wmax, q) : 0.0;
   const double sum = t.sum();  // >= 1: the largest term is exactly 1
   c.h = wmax * std::pow(sum, 1.0 / q);
   for (int i = 0; i < 3; ++i) {
