@@ -121,7 +121,14 @@ void check_common(const Case& c) {
   CHECK(c.blade.edge_length_m == 0.0005);
   CHECK(c.blade.rpm == 100.0);
   CHECK(c.blade.initial_angle_rad == 0.0);
-  CHECK(c.particles.shape == "sphere");
+  // The paper's particle shapes (eq 4), whichever shape the case selects.
+  CHECK(c.particles.blockiness_min == 2.5);
+  CHECK(c.particles.blockiness_max == 6.0);
+  CHECK(c.particles.aspect_b_min == 0.5);
+  CHECK(c.particles.aspect_b_max == 1.0);
+  CHECK(c.particles.aspect_c_min == 0.5);
+  CHECK(c.particles.aspect_c_max == 1.0);
+  CHECK(c.superquadric.max_failure_rate == 1e-3);
   CHECK(c.particles.density_kg_m3 == 2500.0);
   CHECK(c.contact.kt_over_kn == 2.0 / 7.0);
   CHECK(c.contact.restitution == 0.9);
@@ -145,6 +152,7 @@ TEST_CASE("shipped case files parse to the paper's values", "[case]") {
     const Case c = wearstep::read_case_file(case_path("base"));
     check_common(c);
     CHECK(c.name == "base");
+    CHECK(c.particles.shape == "superquadric");  // the paper's particles
     CHECK(c.source == case_path("base"));
     CHECK(c.bowl.diameter_m == 0.135);
     CHECK(c.blade.floor_clearance_m == 0.0001);
@@ -160,6 +168,7 @@ TEST_CASE("shipped case files parse to the paper's values", "[case]") {
     const Case c = wearstep::read_case_file(case_path("case2"));
     check_common(c);
     CHECK(c.name == "case2");
+    CHECK(c.particles.shape == "superquadric");  // the paper's particles
     CHECK(c.bowl.diameter_m == 0.135);
     CHECK(c.blade.floor_clearance_m == 0.0003);
     CHECK(c.blade.wall_clearance_m == 0.0003);
@@ -173,6 +182,7 @@ TEST_CASE("shipped case files parse to the paper's values", "[case]") {
     const Case c = wearstep::read_case_file(case_path("case3"));
     check_common(c);
     CHECK(c.name == "case3");
+    CHECK(c.particles.shape == "superquadric");  // the paper's particles
     CHECK(c.bowl.diameter_m == 0.135);
     CHECK(c.blade.floor_clearance_m == 0.0001);
     CHECK(c.blade.wall_clearance_m == 0.0001);
@@ -186,6 +196,7 @@ TEST_CASE("shipped case files parse to the paper's values", "[case]") {
     const Case c = wearstep::read_case_file(case_path("mini"));
     check_common(c);
     CHECK(c.name == "mini");
+    CHECK(c.particles.shape == "sphere");
     CHECK(c.bowl.diameter_m == 0.040);
     CHECK(c.blade.floor_clearance_m == 0.0001);
     CHECK(c.blade.wall_clearance_m == 0.0001);
@@ -194,6 +205,17 @@ TEST_CASE("shipped case files parse to the paper's values", "[case]") {
     CHECK(c.particles.d_max_m == 0.00155);
     CHECK(c.contact.k_n_N_per_m == 2000.0);
     CHECK(c.time.settle_s == 0.3);
+  }
+  SECTION("mini-sq: the mini case with super-quadrics") {
+    const Case c = wearstep::read_case_file(case_path("mini-sq"));
+    check_common(c);
+    CHECK(c.name == "mini-sq");
+    CHECK(c.particles.shape == "superquadric");
+    Case m = wearstep::read_case_file(case_path("mini"));
+    m.name = c.name;
+    m.source = c.source;
+    m.particles.shape = c.particles.shape;
+    CHECK(wearstep::case_to_ini(m) == wearstep::case_to_ini(c));
   }
 }
 
