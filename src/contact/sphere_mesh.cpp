@@ -232,22 +232,28 @@ bool SphereMeshContacts::may_touch(const Vec3& centre_m, double radius_m) const 
   return true;
 }
 
+std::size_t SphereMeshContacts::cell_of(const Vec3& centre_m) const {
+  return (static_cast<std::size_t>(cell_index(centre_m.z(), 2)) * ny_ + static_cast<std::size_t>(cell_index(centre_m.y(), 1))) *
+             nx_ +
+         static_cast<std::size_t>(cell_index(centre_m.x(), 0));
+}
+
+float SphereMeshContacts::box_reach2_float(double radius_m) const {
+  const float reach_f = float_above((radius_m + 0x1p-23 * (coord_scale_m_ + max_radius_m_)) * (1.0 + 1e-6));
+  return float_above(static_cast<double>(reach_f) * reach_f);
+}
+
 int SphereMeshContacts::candidates(const Vec3& centre_m, double radius_m, std::int32_t* out, int max_out) const {
   if (!(radius_m > 0.0) || !(radius_m <= max_radius_m_))
     throw Error("SphereMeshContacts::candidates: radius " + std::to_string(radius_m) +
                 " m is not in (0, max radius = " + std::to_string(max_radius_m_) + " m]");
   for (int k = 0; k < 3; ++k)
     if (!(centre_m[k] >= lo_[k] && centre_m[k] <= hi_[k])) return 0;
-  const std::size_t cell =
-      (static_cast<std::size_t>(cell_index(centre_m.z(), 2)) * ny_ + static_cast<std::size_t>(cell_index(centre_m.y(), 1))) *
-          nx_ +
-      static_cast<std::size_t>(cell_index(centre_m.x(), 0));
+  const std::size_t cell = cell_of(centre_m);
   // Same float filter as find(): widened so that it never drops a triangle within reach.
   const Eigen::Array4f centre_f(static_cast<float>(centre_m.x()), static_cast<float>(centre_m.y()),
                                 static_cast<float>(centre_m.z()), 0.0f);
-  const float reach_f =
-      float_above((radius_m + 0x1p-23 * (coord_scale_m_ + max_radius_m_)) * (1.0 + 1e-6));
-  const float reach2_f = float_above(static_cast<double>(reach_f) * reach_f);
+  const float reach2_f = box_reach2_float(radius_m);
   int n = 0;
   for (std::int32_t i = cell_start_[cell], end = cell_start_[cell + 1]; i < end; ++i) {
     const std::int32_t f = cell_tri_[static_cast<std::size_t>(i)];
@@ -275,10 +281,7 @@ int SphereMeshContacts::find(const Vec3& centre_m, double radius_m, MeshContact*
   std::int32_t cand_tri[max_candidates];
   Candidate cand[max_candidates];
   int n_cand = 0;
-  const std::size_t cell =
-      (static_cast<std::size_t>(cell_index(centre_m.z(), 2)) * ny_ + static_cast<std::size_t>(cell_index(centre_m.y(), 1))) *
-          nx_ +
-      static_cast<std::size_t>(cell_index(centre_m.x(), 0));
+  const std::size_t cell = cell_of(centre_m);
   // Distance to a triangle's box is a lower bound on the distance to the triangle and costs a
   // fraction of the exact closest point; most cell entries end here. It is done in float, so
   // the reach is widened by the float rounding of the centre (2^-24 of its coordinates, which
@@ -286,9 +289,7 @@ int SphereMeshContacts::find(const Vec3& centre_m, double radius_m, MeshContact*
   // drops a triangle within reach, and the answer does not depend on it.
   const Eigen::Array4f centre_f(static_cast<float>(centre_m.x()), static_cast<float>(centre_m.y()),
                                 static_cast<float>(centre_m.z()), 0.0f);
-  const float reach_f =
-      float_above((radius_m + 0x1p-23 * (coord_scale_m_ + max_radius_m_)) * (1.0 + 1e-6));
-  const float reach2_f = float_above(static_cast<double>(reach_f) * reach_f);
+  const float reach2_f = box_reach2_float(radius_m);
   for (std::int32_t i = cell_start_[cell], end = cell_start_[cell + 1]; i < end; ++i) {
     const std::int32_t f = cell_tri_[static_cast<std::size_t>(i)];
     const Box& box = boxes_[static_cast<std::size_t>(f)];

@@ -173,18 +173,7 @@ void Engine::compute_particle_forces(double angle_rad) {
     const Vec3& x = P.x_m[p];
     Vec3 f = m * scene_.gravity_m_s2;
     Vec3 t = Vec3::Zero();
-    // Pairs, in increasing partner index: a fixed order whatever the thread count.
-    for (std::int32_t e = incidence_.start[p]; e < incidence_.start[p + 1]; ++e) {
-      const std::int32_t k = incidence_.pair[e];
-      if (!pair_active_[k]) continue;
-      if (incidence_.first[e]) {
-        f += pair_force_[k];
-        t += pair_torque_i_[k];
-      } else {
-        f -= pair_force_[k];
-        t += pair_torque_j_[k];
-      }
-    }
+    gather_pair_forces(p, f, t);
     // Still walls: floor and cylinder.
     auto apply_wall = [&](double overlap, const Vec3& n, Vec3& xi) {
       const ContactPoint cp = sphere_contact_point(r, overlap, n, v_pred_[p], w_pred_[p]);
@@ -241,12 +230,32 @@ void Engine::compute_particle_forces(double angle_rad) {
     f_new_[p] = f;
     t_new_[p] = t;
   }
+  finish_particle_forces(nxt, too_many_blade_contacts != 0, max_wall_overlap, wall_count, blade_count);
+}
+
+void Engine::gather_pair_forces(std::size_t p, Vec3& f, Vec3& t) const {
+  // Pairs, in increasing partner index: a fixed order whatever the thread count.
+  for (std::int32_t e = incidence_.start[p]; e < incidence_.start[p + 1]; ++e) {
+    const std::int32_t k = incidence_.pair[e];
+    if (!pair_active_[k]) continue;
+    if (incidence_.first[e]) {
+      f += pair_force_[k];
+      t += pair_torque_i_[k];
+    } else {
+      f -= pair_force_[k];
+      t += pair_torque_j_[k];
+    }
+  }
+}
+
+void Engine::finish_particle_forces(int nxt, bool too_many_blade_contacts, double max_wall_overlap_m,
+                                    std::int64_t wall_count, std::int64_t blade_count) {
   cur_ = nxt;
   if (too_many_blade_contacts) {
     throw Error("a particle touches the blade at more than " + std::to_string(max_blade_contacts_per_particle) +
                 " places at once: the blade mesh is folded or the particle squeezed into it");
   }
-  counters_.max_overlap_wall_m = max_wall_overlap;
+  counters_.max_overlap_wall_m = max_wall_overlap_m;
   counters_.wall_contacts += wall_count + blade_count;
   counters_.blade_contacts += blade_count;
 }

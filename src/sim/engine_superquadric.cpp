@@ -95,17 +95,7 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
       const Vec3& x = P.x_m[p];
       Vec3 f = m * scene_.gravity_m_s2;
       Vec3 t = Vec3::Zero();
-      for (std::int32_t e = incidence_.start[p]; e < incidence_.start[p + 1]; ++e) {
-        const std::int32_t k = incidence_.pair[e];
-        if (!pair_active_[k]) continue;
-        if (incidence_.first[e]) {
-          f += pair_force_[k];
-          t += pair_torque_i_[k];
-        } else {
-          f -= pair_force_[k];
-          t += pair_torque_j_[k];
-        }
-      }
+      gather_pair_forces(p, f, t);
       auto apply_wall = [&](const ShapeContact& c, Vec3& xi) {
         const Vec3 arm = c.point_m - x;
         ContactInput in;
@@ -166,14 +156,7 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
       t_new_[p] = t;
     }
   }
-  cur_ = nxt;
-  if (too_many_blade_contacts) {
-    throw Error("a particle touches the blade at more than " + std::to_string(max_blade_contacts_per_particle) +
-                " places at once: the blade mesh is folded or the particle squeezed into it");
-  }
-  counters_.max_overlap_wall_m = max_wall_overlap;
-  counters_.wall_contacts += wall_count + blade_count;
-  counters_.blade_contacts += blade_count;
+  finish_particle_forces(nxt, too_many_blade_contacts != 0, max_wall_overlap, wall_count, blade_count);
 }
 
 void Engine::step_superquadric(double blade_angle_after_rad) {

@@ -71,6 +71,11 @@ class SphereMeshContacts {
   // Grid cell of a coordinate along one axis; registration and queries must use the same
   // expression so a triangle registered for a range of cells is found from every point in it.
   int cell_index(double x_m, int axis) const;
+  // Grid cell holding a point inside the grid box.
+  std::size_t cell_of(const Vec3& centre_m) const;
+  // Squared reach of the float box filter for a sphere of radius_m: widened by the float
+  // rounding of the centre and of the arithmetic, so the filter never drops a triangle in reach.
+  float box_reach2_float(double radius_m) const;
 
   MatrixX3d V_;
   MatrixX3i F_;

@@ -53,6 +53,12 @@ class Engine {
   void compute_pair_forces_sq();
   void compute_particle_forces_sq(double angle_rad);
   void finish_step(double max_speed2);  // health check and step count
+  // Sum of the pair forces and torques on particle p, in increasing partner index.
+  void gather_pair_forces(std::size_t p, Vec3& force_N, Vec3& torque_N_m) const;
+  // After the per-particle force loop: swap the blade slot buffers, report a folded contact,
+  // and add the loop's counts.
+  void finish_particle_forces(int nxt, bool too_many_blade_contacts, double max_wall_overlap_m,
+                              std::int64_t wall_count, std::int64_t blade_count);
 
   const Scene& scene_;
   State& s_;
