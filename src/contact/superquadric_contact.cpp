@@ -57,7 +57,6 @@ void evaluate(const Body& A, const Body& B, const Vec3& n, Eval& e) {
   e.M = HA + HB;
 }
 
-bool is_sphere(const SuperQuadric& s) { return s.m == 2.0 && s.a_m == s.b_m && s.b_m == s.c_m; }
 double min_half_extent(const SuperQuadric& s) { return std::min({s.a_m, s.b_m, s.c_m}); }
 double box_radius(const SuperQuadric& s) { return std::sqrt(s.a_m * s.a_m + s.b_m * s.b_m + s.c_m * s.c_m); }
 
@@ -775,22 +774,13 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Quat& 
 
 }  // namespace
 
-void ContactCounters::add(const ShapeContact& c) {
-  ++evaluated;
-  touching += c.touching ? 1 : 0;
-  fast_iterations += c.iterations;
-  fallbacks += c.used_fallback ? 1 : 0;
-  failures += c.failed ? 1 : 0;
-  worst_residual = std::max(worst_residual, c.residual);
-}
-
-void ContactCounters::merge(const ContactCounters& o) {
-  evaluated += o.evaluated;
-  touching += o.touching;
-  fast_iterations += o.fast_iterations;
-  fallbacks += o.fallbacks;
-  failures += o.failures;
-  worst_residual = std::max(worst_residual, o.worst_residual);
+void count_contact(ContactCounters& counters, const ShapeContact& c) {
+  ++counters.evaluated;
+  counters.touching += c.touching ? 1 : 0;
+  counters.fast_iterations += c.iterations;
+  counters.fallbacks += c.used_fallback ? 1 : 0;
+  counters.failures += c.failed ? 1 : 0;
+  counters.worst_residual = std::max(counters.worst_residual, c.residual);
 }
 
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, const Quat& qA, const SuperQuadric& B,
@@ -808,7 +798,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
     c.touching = c.overlap_m > 0.0;
     c.point_m = xA - (A.a_m - 0.5 * c.overlap_m) * c.normal;
     c.warm_start = qA.normalized().conjugate() * c.normal;
-    if (counters) counters->add(c);
+    if (counters) count_contact(*counters, c);
     return c;
   }
   const Mat3 RA = qA.normalized().toRotationMatrix();
@@ -824,7 +814,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
   else if (dn > 0.0)
     n0 = cold_start(bA, bB, d / dn);
   c = solve(bA, bB, n0, L, o, xB);
-  if (counters) counters->add(c);
+  if (counters) count_contact(*counters, c);
   return c;
 }
 
@@ -1015,7 +1005,7 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
     }
     TriangleFeature feature;
     const ShapeContact sc = triangle_contact(A, x, q, a, b, c, o, mask, feature);
-    if (counters) counters->add(sc);
+    if (counters) count_contact(*counters, sc);
     if (!sc.touching) continue;
     // Genuine: the feature is extreme along n for the mesh around it too.
     const int fk = static_cast<int>(feature);

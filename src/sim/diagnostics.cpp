@@ -26,9 +26,7 @@ double bed_height_m(const ParticleArrays& p, double column_m) {
     const auto key = std::make_pair(static_cast<long>(std::floor(p.x_m[i].x() / column_m)),
                                     static_cast<long>(std::floor(p.x_m[i].y() / column_m)));
     // Top of the particle: its support value in +z.
-    const Vec4& sh = p.shape[i];
-    const bool sphere = sh[3] == 2.0 && sh[0] == sh[1] && sh[1] == sh[2];
-    const double z = p.x_m[i].z() + (sphere ? p.radius_m[i]
+    const double z = p.x_m[i].z() + (is_sphere(particle_shape(p, i)) ? p.radius_m[i]
                                             : superquadric_support(particle_shape(p, i),
                                                                    particle_orientation(p, i).conjugate() * Vec3::UnitZ()));
     auto [it, inserted] = top.emplace(key, z);

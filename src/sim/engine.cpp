@@ -38,10 +38,8 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     omega_body_.assign(n_, Vec3::Zero());
     w_half_.assign(n_, Vec3::Zero());
     for (std::size_t p = 0; p < n_; ++p) {
-      const Vec4& sh = P.shape[p];
-      shape_[p] = SuperQuadric{sh[0], sh[1], sh[2], sh[3]};
-      const Vec4& o = P.orientation[p];
-      q_[p] = Quat(o[0], o[1], o[2], o[3]);
+      shape_[p] = particle_shape(P, p);
+      q_[p] = particle_orientation(P, p);
     }
     thread_counters_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
   }
@@ -115,8 +113,6 @@ void Engine::rebuild_neighbours() {
 
 void Engine::compute_pair_forces() {
   const auto& P = s_.particles;
-  const ContactLaw& law = scene_.particle_law;
-  const double dt = scene_.dt_s;
   const std::size_t m = pairs_.size();
   std::int64_t touching = 0;
   double max_overlap = counters_.max_overlap_particle_m;
@@ -136,21 +132,9 @@ void Engine::compute_pair_forces() {
     const Vec3 n = d / dist;  // from b towards a
     const double overlap = r_sum - dist;
     max_overlap = std::max(max_overlap, overlap);
-    const ContactPoint ca = sphere_contact_point(P.radius_m[a], overlap, n, v_pred_[a], w_pred_[a]);
-    const ContactPoint cb = sphere_contact_point(P.radius_m[b], overlap, Vec3(-n), v_pred_[b], w_pred_[b]);
-    ContactInput in;
-    in.overlap_m = overlap;
-    in.normal = n;
-    in.v_rel_m_s = ca.velocity - cb.velocity;
-    in.v_drift_m_s = point_velocity(ca.arm, P.v_m_s[a], P.omega_rad_s[a]) - point_velocity(cb.arm, P.v_m_s[b], P.omega_rad_s[b]);
-    in.xi_m = pair_xi_[k];
-    in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
-    const ContactOutput out = linear_spring_dashpot(law, in, dt);
-    pair_xi_[k] = out.xi_m;
-    pair_active_[k] = 1;
-    pair_force_[k] = out.force_N;
-    pair_torque_i_[k] = ca.arm.cross(out.force_N);
-    pair_torque_j_[k] = cb.arm.cross(Vec3(-out.force_N));
+    // The sphere's contact point sits in the middle of the overlap.
+    const Vec3 arm_a = -(P.radius_m[a] - 0.5 * overlap) * n, arm_b = (P.radius_m[b] - 0.5 * overlap) * n;
+    apply_pair_law(k, a, b, overlap, n, arm_a, arm_b, P.omega_rad_s[a], P.omega_rad_s[b]);
   }
   counters_.pair_contacts += touching;
   counters_.max_overlap_particle_m = max_overlap;

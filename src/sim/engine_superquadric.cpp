@@ -21,9 +21,7 @@ namespace wearstep {
 
 void Engine::compute_pair_forces_sq() {
   const auto& P = s_.particles;
-  const ContactLaw& law = scene_.particle_law;
   const ShapeContactOptions& opts = scene_.sq_options;
-  const double dt = scene_.dt_s;
   const std::size_t m = pairs_.size();
   std::int64_t touching = 0;
   double max_overlap = counters_.max_overlap_particle_m;
@@ -55,21 +53,8 @@ void Engine::compute_pair_forces_sq() {
       }
       ++touching;
       max_overlap = std::max(max_overlap, c.overlap_m);
-      const Vec3& n = c.normal;  // from b towards a
-      const Vec3 arm_a = c.point_m - P.x_m[a], arm_b = c.point_m - P.x_m[b];
-      ContactInput in;
-      in.overlap_m = c.overlap_m;
-      in.normal = n;
-      in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) - point_velocity(arm_b, v_pred_[b], w_pred_[b]);
-      in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_[a]) - point_velocity(arm_b, P.v_m_s[b], w_half_[b]);
-      in.xi_m = pair_xi_[k];
-      in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
-      const ContactOutput out = linear_spring_dashpot(law, in, dt);
-      pair_xi_[k] = out.xi_m;
-      pair_active_[k] = 1;
-      pair_force_[k] = out.force_N;
-      pair_torque_i_[k] = arm_a.cross(out.force_N);
-      pair_torque_j_[k] = arm_b.cross(Vec3(-out.force_N));
+      // c.normal points from b towards a; the force acts at the midpoint of the deepest points.
+      apply_pair_law(k, a, b, c.overlap_m, c.normal, c.point_m - P.x_m[a], c.point_m - P.x_m[b], w_half_[a], w_half_[b]);
     }
   }
   counters_.pair_contacts += touching;
@@ -110,33 +95,27 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
         f += out.force_N;
         t += arm.cross(out.force_N);
       };
-      // Floor z = 0: closed form (the support point in -z).
-      bool on_floor = false;
-      if (scene_.has_floor && x.z() < R) {
-        const ShapeContact c = superquadric_plane_contact(shape_[p], x, q_[p], Vec3::Zero(), Vec3::UnitZ());
-        if (c.touching) {
-          apply_wall(c, xi_floor_[p]);
-          max_wall_overlap = std::max(max_wall_overlap, c.overlap_m);
-          on_floor = true;
-          ++wall_count;
+      // A still wall: the contact when the bounding sphere reaches it, else no spring.
+      auto still_wall = [&](bool in_reach, auto&& contact, Vec3& xi, std::uint8_t& active) {
+        active = 0;
+        if (in_reach) {
+          const ShapeContact c = contact();
+          if (c.touching) {
+            apply_wall(c, xi);
+            max_wall_overlap = std::max(max_wall_overlap, c.overlap_m);
+            active = 1;
+            ++wall_count;
+          }
         }
-      }
-      if (!on_floor) xi_floor_[p].setZero();
-      floor_active_[p] = on_floor ? 1 : 0;
-      // Cylinder wall.
-      bool on_wall = false;
-      const double rho = std::hypot(x.x(), x.y());
-      if (scene_.has_cylinder && rho + R > scene_.bowl_radius_m) {
-        const ShapeContact c = superquadric_cylinder_inner_contact(shape_[p], x, q_[p], scene_.bowl_radius_m);
-        if (c.touching) {
-          apply_wall(c, xi_cyl_[p]);
-          max_wall_overlap = std::max(max_wall_overlap, c.overlap_m);
-          on_wall = true;
-          ++wall_count;
-        }
-      }
-      if (!on_wall) xi_cyl_[p].setZero();
-      cyl_active_[p] = on_wall ? 1 : 0;
+        if (!active) xi.setZero();
+      };
+      // Floor z = 0 (closed form: the support point in -z), then the cylinder wall.
+      still_wall(scene_.has_floor && x.z() < R,
+                 [&] { return superquadric_plane_contact(shape_[p], x, q_[p], Vec3::Zero(), Vec3::UnitZ()); },
+                 xi_floor_[p], floor_active_[p]);
+      still_wall(scene_.has_cylinder && std::hypot(x.x(), x.y()) + R > scene_.bowl_radius_m,
+                 [&] { return superquadric_cylinder_inner_contact(shape_[p], x, q_[p], scene_.bowl_radius_m); },
+                 xi_cyl_[p], cyl_active_[p]);
       // Blade.
       std::uint8_t n_new = 0;
       if (scene_.has_blade) {

@@ -27,16 +27,6 @@ void start_new_window(const Case& c, State& s) {
   s.contact_stats = ContactStats{};
 }
 
-ContactStats add_stats(const ContactStats& a, const ContactCounters& b) {
-  ContactStats r = a;
-  r.evaluated += b.evaluated;
-  r.touching += b.touching;
-  r.fast_iterations += b.fast_iterations;
-  r.fallbacks += b.fallbacks;
-  r.failures += b.failures;
-  r.worst_residual = std::max(r.worst_residual, b.worst_residual);
-  return r;
-}
 
 // Stops the window when super-quadric contact detection fails too often: the forces would
 // come from unconverged contacts, and a checkpoint built on them would be garbage.
@@ -111,7 +101,11 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
     }
     ++result.steps;
     if (scene.superquadric && result.steps % 500 == 0)
-      check_failure_rate(c, add_stats(s.contact_stats, engine.counters().shape), false);
+    {
+      ContactStats so_far = s.contact_stats;
+      so_far.merge(engine.counters().shape);
+      check_failure_rate(c, so_far, false);
+    }
     if (options.progress && (result.steps % options.progress_every == 0 || done == target)) {
       options.progress(Progress{"window", result.steps, target - first, static_cast<double>(done) / static_cast<double>(total),
                                 static_cast<std::int64_t>(s.particles.size())});
@@ -122,7 +116,7 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
   result.window_complete = k.window_steps_done == total;
   if (result.window_complete) ++k.step_index;
   result.counters = engine.counters();
-  s.contact_stats = add_stats(s.contact_stats, result.counters.shape);
+  s.contact_stats.merge(result.counters.shape);
   if (scene.superquadric) check_failure_rate(c, s.contact_stats, true);
   // Overlaps that approach the clearance let particles squeeze into the gap under the blade
   // or beside its tips: the springs are too soft for this speed.

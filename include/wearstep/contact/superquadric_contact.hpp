@@ -37,6 +37,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "wearstep/core/contact_counters.hpp"
 #include "wearstep/core/types.hpp"
 #include "wearstep/geometry/closest_point.hpp"
 #include "wearstep/shape/superquadric.hpp"
@@ -64,21 +65,8 @@ struct ShapeContactOptions {
   bool polish_fallback = true;       // refine the fallback's normal by Newton (off: the polytope's answer)
 };
 
-// Per-window statistics. Integer sums and a max: merging in any order gives the same result.
-struct ContactCounters {
-  std::int64_t evaluated = 0;        // narrow-phase calls that got past the cheap rejection
-  std::int64_t touching = 0;
-  std::int64_t fast_iterations = 0;
-  std::int64_t fallbacks = 0;
-  std::int64_t failures = 0;
-  double worst_residual = 0.0;
-
-  void add(const ShapeContact& c);
-  void merge(const ContactCounters& o);
-  double mean_iterations() const { return evaluated > 0 ? double(fast_iterations) / double(evaluated) : 0.0; }
-  double fallback_rate() const { return evaluated > 0 ? double(fallbacks) / double(evaluated) : 0.0; }
-  double failure_rate() const { return evaluated > 0 ? double(failures) / double(evaluated) : 0.0; }
-};
+// Records one narrow-phase call in the counters (core/contact_counters.hpp).
+void count_contact(ContactCounters& counters, const ShapeContact& c);
 
 // Super-quadric A (centre xA, orientation qA: body to world) against super-quadric B.
 // warm_start: the previous step's ShapeContact::warm_start for this pair, or nullptr.

@@ -20,6 +20,9 @@ struct SuperQuadric {
   double m = 2.0;    // blockiness, >= 2
 };
 
+// True for a sphere: m = 2 and a = b = c (the closed forms of the contact code apply).
+inline bool is_sphere(const SuperQuadric& s) { return s.m == 2.0 && s.a_m == s.b_m && s.b_m == s.c_m; }
+
 // True when the half-extents are positive and finite and 2 <= m <= 1000.
 bool is_valid(const SuperQuadric& s);
 

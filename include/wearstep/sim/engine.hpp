@@ -7,6 +7,8 @@
 
 #include "wearstep/contact/neighbour_list.hpp"
 #include "wearstep/contact/sphere_mesh.hpp"
+#include "wearstep/physics/contact_law.hpp"
+#include "wearstep/physics/contact_point.hpp"
 #include "wearstep/sim/blade_contact.hpp"
 #include "wearstep/sim/scene.hpp"
 #include "wearstep/state/state.hpp"
@@ -53,6 +55,11 @@ class Engine {
   void compute_pair_forces_sq();
   void compute_particle_forces_sq(double angle_rad);
   void finish_step(double max_speed2);  // health check and step count
+  // The particle law for pair k = (a, b) touching with `overlap_m` along n (from b towards a),
+  // force at arms arm_a, arm_b from the centres: updates the spring and stores force and
+  // torques for the reduction. w_half_*: the half-step angular velocities (spring stretch).
+  inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
+                             const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
   // Sum of the pair forces and torques on particle p, in increasing partner index.
   void gather_pair_forces(std::size_t p, Vec3& force_N, Vec3& torque_N_m) const;
   // After the per-particle force loop: swap the blade slot buffers, report a folded contact,
@@ -93,5 +100,23 @@ class Engine {
   double blade_torque_N_m_ = 0.0;
   EngineCounters counters_;
 };
+
+inline void Engine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
+                                   const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
+  const auto& P = s_.particles;
+  ContactInput in;
+  in.overlap_m = overlap_m;
+  in.normal = n;
+  in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) - point_velocity(arm_b, v_pred_[b], w_pred_[b]);
+  in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_a) - point_velocity(arm_b, P.v_m_s[b], w_half_b);
+  in.xi_m = pair_xi_[k];
+  in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
+  const ContactOutput out = linear_spring_dashpot(scene_.particle_law, in, scene_.dt_s);
+  pair_xi_[k] = out.xi_m;
+  pair_active_[k] = 1;
+  pair_force_[k] = out.force_N;
+  pair_torque_i_[k] = arm_a.cross(out.force_N);
+  pair_torque_j_[k] = arm_b.cross(Vec3(-out.force_N));
+}
 
 }  // namespace wearstep

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "wearstep/core/contact_counters.hpp"
 #include "wearstep/core/types.hpp"
 #include "wearstep/shape/superquadric.hpp"
 
@@ -94,14 +95,7 @@ struct Tally {
 
 // Super-quadric contact detection over the current window (all contacts: pairs, walls, blade),
 // accumulated across invocations of a split window; reset when a window starts.
-struct ContactStats {
-  std::int64_t evaluated = 0;          // narrow-phase calls past the cheap rejection
-  std::int64_t touching = 0;
-  std::int64_t fast_iterations = 0;    // Newton iterations, summed
-  std::int64_t fallbacks = 0;          // calls where the fallback (EPA) ran
-  std::int64_t failures = 0;           // calls where the fallback too missed its tolerance
-  double worst_residual = 0.0;         // largest residual (overlap error / smallest half-extent)
-};
+using ContactStats = ContactCounters;
 
 // Blade torque and power samples over the window (for inspect and plots).
 struct BladeSeries {
