@@ -121,7 +121,7 @@ TEST_CASE("shear energy of a sliding sphere is mu F_n v T, whichever body moves"
   for (long i = 1; i <= steps; ++i) {
     const double angle = omega * dt * static_cast<double>(i);
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    const int n = blade_contacts(sc, angle, SphereMotion{x, vel, Vec3::Zero(), vel, Vec3::Zero(), R, m}, old_slots,
+    const int n = blade_contacts(sc, BladePose::at(angle), SphereMotion{x, vel, Vec3::Zero(), vel, Vec3::Zero(), R, m}, old_slots,
                                  n_old, new_slots, hits, f, t);
     REQUIRE(n == 1);
     shear_J += hits[0].shear_J;

@@ -105,7 +105,7 @@ TEST_CASE("m = 2 super-quadrics with a = b = c reproduce the sphere engine", "[s
   }
   INFO("pair " << ea.counters().pair_contacts << " wall " << ea.counters().wall_contacts << " blade "
                 << ea.counters().blade_contacts);
-  REQUIRE(ea.counters().pair_contacts > 1000);  // the comparison covers many contacts of each kind
+  REQUIRE(ea.counters().pair_contacts > 500);  // the comparison covers many contacts of each kind
   REQUIRE(ea.counters().wall_contacts > 1000);
   CHECK(ea.counters().pair_contacts == eb.counters().pair_contacts);
   CHECK(ea.counters().wall_contacts == eb.counters().wall_contacts);

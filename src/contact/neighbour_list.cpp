@@ -34,8 +34,10 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
     for (int a = 0; a < 3; ++a) dims[a] = std::max<long>(1, static_cast<long>(std::floor((hi[a] - lo[a]) / cell_eff)) + 1);
   }
   const long n_cells = dims[0] * dims[1] * dims[2];
-  std::vector<std::int32_t> cell_of(n);
-  std::vector<std::int32_t> cell_start(n_cells + 1, 0);
+  std::vector<std::int32_t>& cell_of = out.cell_of;
+  std::vector<std::int32_t>& cell_start = out.cell_start;
+  cell_of.resize(n);
+  cell_start.assign(n_cells + 1, 0);
   auto coord = [&](const Vec3& x, int a) {
     return std::min<long>(dims[a] - 1, static_cast<long>((x[a] - lo[a]) / cell_eff));
   };
@@ -45,14 +47,19 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
     ++cell_start[c + 1];
   }
   for (long c = 0; c < n_cells; ++c) cell_start[c + 1] += cell_start[c];
-  std::vector<std::int32_t> cell_particles(n);
+  std::vector<std::int32_t>& cell_particles = out.cell_particles;
+  cell_particles.resize(n);
+  // Fill from the back of each cell (cell_start[c + 1] counts down to cell_start[c]), walking
+  // particles backwards so each cell still lists its particles in increasing index.
   {
-    std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t p = 0; p < n; ++p) cell_particles[fill[cell_of[p]]++] = static_cast<std::int32_t>(p);
+    std::vector<std::int32_t>& fill = out.count;
+    fill.assign(cell_start.begin() + 1, cell_start.end());
+    for (std::size_t p = n; p-- > 0;) cell_particles[--fill[cell_of[p]]] = static_cast<std::int32_t>(p);
   }
 
   // Two passes over particles (count, then fill) so the parallel build writes disjoint slices.
-  std::vector<std::int32_t> count(n + 1, 0);
+  std::vector<std::int32_t>& count = out.count;
+  count.assign(n + 1, 0);
   auto visit = [&](std::size_t p, auto&& emit) {
     const Vec3& xp = x_m[p];
     const long cx = coord(xp, 0), cy = coord(xp, 1), cz = coord(xp, 2);
@@ -98,13 +105,17 @@ void build_pair_incidence(const PairList& pairs, std::size_t n_particles, PairIn
   for (std::size_t p = 0; p < n_particles; ++p) out.start[p + 1] += out.start[p];
   out.pair.resize(2 * pairs.size());
   out.first.resize(2 * pairs.size());
+  out.slot_i.resize(pairs.size());
+  out.slot_j.resize(pairs.size());
   std::vector<std::int32_t> fill(out.start.begin(), out.start.end() - 1);
   // Pairs are sorted by (i, j): walking them in order appends each particle's partners in
   // increasing index (partners below p come from earlier pairs (a, p), a < p).
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const std::int32_t a = pairs.i[k], b = pairs.j[k];
+    out.slot_i[k] = fill[a];
     out.pair[fill[a]] = static_cast<std::int32_t>(k);
     out.first[fill[a]++] = 1;
+    out.slot_j[k] = fill[b];
     out.pair[fill[b]] = static_cast<std::int32_t>(k);
     out.first[fill[b]++] = 0;
   }

@@ -79,9 +79,9 @@ int apply_blade_contacts(const Scene& scene, double ca, double sa, const Found* 
 
 }  // namespace
 
-int blade_contacts(const Scene& scene, double angle_rad, const SphereMotion& p, const BladeSlot* old_slots,
+int blade_contacts(const Scene& scene, const BladePose& pose, const SphereMotion& p, const BladeSlot* old_slots,
                    int n_old, BladeSlot* new_slots, BladeHit* hits, Vec3& force_N, Vec3& torque_N_m) {
-  const double ca = std::cos(angle_rad), sa = std::sin(angle_rad);
+  const double ca = pose.cos, sa = pose.sin;
   const Vec3 xb = rotate_z(p.x_m, ca, -sa);
   if (!scene.blade->may_touch(xb, p.radius_m)) return 0;
   MeshContact mc[max_blade_contacts_per_particle];
@@ -96,10 +96,10 @@ int blade_contacts(const Scene& scene, double angle_rad, const SphereMotion& p, 
                               p.omega_half_rad_s, p.mass_kg, old_slots, n_old, new_slots, hits, force_N, torque_N_m);
 }
 
-int blade_contacts_superquadric(const Scene& scene, double angle_rad, const SuperQuadric& shape, const ShapeMotion& p,
+int blade_contacts_superquadric(const Scene& scene, const BladePose& pose, const SuperQuadric& shape, const ShapeMotion& p,
                                 const BladeSlot* old_slots, int n_old, BladeSlot* new_slots, BladeHit* hits,
                                 Vec3& force_N, Vec3& torque_N_m, ContactCounters& counters) {
-  const double ca = std::cos(angle_rad), sa = std::sin(angle_rad);
+  const double ca = pose.cos, sa = pose.sin;
   const Vec3 xb = rotate_z(p.x_m, ca, -sa);
   if (!scene.blade->may_touch(xb, p.bounding_radius_m)) return 0;
   constexpr int max_candidates = 256;
@@ -107,7 +107,7 @@ int blade_contacts_superquadric(const Scene& scene, double angle_rad, const Supe
   const int n_cand = scene.blade->candidates(xb, p.bounding_radius_m, cand, max_candidates);
   if (n_cand == 0) return 0;
   // Orientation in the blade frame: Rz(-angle) * q.
-  const Quat qb = Quat(Eigen::AngleAxisd(-angle_rad, Vec3::UnitZ())) * p.q;
+  const Quat qb = pose.to_blade * p.q;
   SuperquadricMeshContact mc[max_blade_contacts_per_particle];
   const int found = superquadric_mesh_contacts(shape, xb, qb, scene.blade->V(), scene.blade->F(), *scene.blade_adjacency,
                                                cand, n_cand, mc, max_blade_contacts_per_particle, scene.sq_options,

@@ -81,18 +81,21 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
 
 void Engine::rebuild_neighbours() {
   // Keep the tangential springs of pairs that stay in the list (both lists sorted by (i, j)).
-  PairList old = pairs_;
-  std::vector<Vec3> old_xi = pair_xi_;
-  std::vector<std::uint8_t> old_active = pair_active_;
-  std::vector<Vec3> old_warm = pair_warm_;
+  // The previous list and its data move to the spare buffers (no copy, no allocation once the
+  // buffers have grown to the list's size).
+  PairList& old = spare_pairs_;
+  std::vector<Vec3>& old_xi = spare_xi_;
+  std::vector<std::uint8_t>& old_active = spare_active_;
+  std::vector<Vec3>& old_warm = spare_warm_;
+  std::swap(old, pairs_);
+  std::swap(old_xi, pair_xi_);
+  std::swap(old_active, pair_active_);
+  std::swap(old_warm, pair_warm_);
   build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_);
   const std::size_t m = pairs_.size();
   pair_xi_.assign(m, Vec3::Zero());
   pair_warm_.assign(m, Vec3::Zero());
   pair_active_.assign(m, 0);
-  pair_force_.assign(m, Vec3::Zero());
-  pair_torque_i_.assign(m, Vec3::Zero());
-  pair_torque_j_.assign(m, Vec3::Zero());
   std::size_t o = 0;
   for (std::size_t k = 0; k < m && o < old.size(); ++k) {
     while (o < old.size() && (old.i[o] < pairs_.i[k] || (old.i[o] == pairs_.i[k] && old.j[o] < pairs_.j[k]))) {
@@ -107,6 +110,9 @@ void Engine::rebuild_neighbours() {
     }
   }
   build_pair_incidence(pairs_, n_, incidence_);
+  // Contributions are written before they are read (touching pairs only): size them only.
+  contribution_.resize(2 * m);
+  contribution_on_.assign(2 * m, 0);
   x_at_build_ = s_.particles.x_m;
   ++counters_.neighbour_rebuilds;
 }
@@ -123,8 +129,7 @@ void Engine::compute_pair_forces() {
     const double r_sum = P.radius_m[a] + P.radius_m[b];
     const double dist2 = d.squaredNorm();
     if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
-      pair_active_[k] = 0;
-      pair_xi_[k].setZero();
+      if (pair_active_[k]) deactivate_pair(k);
       continue;
     }
     ++touching;
@@ -141,6 +146,7 @@ void Engine::compute_pair_forces() {
 }
 
 void Engine::compute_particle_forces(double angle_rad) {
+  const BladePose pose = BladePose::at(angle_rad);
   const auto& P = s_.particles;
   const double dt = scene_.dt_s;
   const ContactLaw& wall = scene_.wall_law;
@@ -184,8 +190,11 @@ void Engine::compute_particle_forces(double angle_rad) {
       xi_floor_[p].setZero();
     }
     // Cylinder wall: contact when the particle reaches past the bowl radius.
-    const double rho = std::hypot(x.x(), x.y());
-    if (scene_.has_cylinder && rho + r > scene_.bowl_radius_m && rho > 0.0) {
+    // Cheap squared test first; hypot only for the particles near the wall.
+    const double inner = scene_.bowl_radius_m - r;
+    const bool near_wall = inner <= 0.0 || x.x() * x.x() + x.y() * x.y() > 0.999 * inner * inner;
+    const double rho = near_wall ? std::hypot(x.x(), x.y()) : 0.0;
+    if (scene_.has_cylinder && near_wall && rho + r > scene_.bowl_radius_m && rho > 0.0) {
       const Vec3 n(-x.x() / rho, -x.y() / rho, 0.0);
       apply_wall(rho + r - scene_.bowl_radius_m, n, xi_cyl_[p]);
       max_wall_overlap = std::max(max_wall_overlap, rho + r - scene_.bowl_radius_m);
@@ -199,7 +208,7 @@ void Engine::compute_particle_forces(double angle_rad) {
     std::uint8_t n_new = 0;
     if (scene_.has_blade) {
       try {
-        const int found = blade_contacts(scene_, angle_rad, SphereMotion{x, v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p], r, m},
+        const int found = blade_contacts(scene_, pose, SphereMotion{x, v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p], r, m},
                                          &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
                                          &slot_[nxt][p * max_blade_contacts_per_particle],
                                          &hits_[p * max_blade_contacts_per_particle], f, t);
@@ -219,17 +228,16 @@ void Engine::compute_particle_forces(double angle_rad) {
 
 void Engine::gather_pair_forces(std::size_t p, Vec3& f, Vec3& t) const {
   // Pairs, in increasing partner index: a fixed order whatever the thread count.
-  for (std::int32_t e = incidence_.start[p]; e < incidence_.start[p + 1]; ++e) {
-    const std::int32_t k = incidence_.pair[e];
-    if (!pair_active_[k]) continue;
-    if (incidence_.first[e]) {
-      f += pair_force_[k];
-      t += pair_torque_i_[k];
-    } else {
-      f -= pair_force_[k];
-      t += pair_torque_j_[k];
-    }
+  // (The j side holds -F: f + (-F) is f - F exactly.) Sums in locals: f and t may alias nothing.
+  Vec3 fs = f, ts = t;
+  const std::int32_t end = incidence_.start[p + 1];
+  for (std::int32_t e = incidence_.start[p]; e < end; ++e) {
+    if (!contribution_on_[e]) continue;
+    fs += contribution_[e].force_N;
+    ts += contribution_[e].torque_N_m;
   }
+  f = fs;
+  t = ts;
 }
 
 void Engine::finish_particle_forces(int nxt, bool too_many_blade_contacts, double max_wall_overlap_m,

@@ -38,8 +38,7 @@ void Engine::compute_pair_forces_sq() {
       // pairs are always in the neighbour list, so the warm starts depend on the trajectory
       // alone, not on when the list was rebuilt, and the checkpoint stores them all.
       if (!(d.squaredNorm() < r_sum * r_sum)) {
-        pair_active_[k] = 0;
-        pair_xi_[k].setZero();
+        if (pair_active_[k]) deactivate_pair(k);
         pair_warm_[k].setZero();
         continue;
       }
@@ -47,8 +46,7 @@ void Engine::compute_pair_forces_sq() {
       const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], q_[a], shape_[b], P.x_m[b], q_[b], opts, warm, &cc);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (!c.touching) {
-        pair_active_[k] = 0;
-        pair_xi_[k].setZero();
+        deactivate_pair(k);
         continue;
       }
       ++touching;
@@ -62,6 +60,7 @@ void Engine::compute_pair_forces_sq() {
 }
 
 void Engine::compute_particle_forces_sq(double angle_rad) {
+  const BladePose pose = BladePose::at(angle_rad);
   const auto& P = s_.particles;
   const double dt = scene_.dt_s;
   const ContactLaw& wall = scene_.wall_law;
@@ -121,7 +120,7 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
       if (scene_.has_blade) {
         try {
           const int found = blade_contacts_superquadric(
-              scene_, angle_rad, shape_[p], ShapeMotion{x, q_[p], v_pred_[p], w_pred_[p], P.v_m_s[p], w_half_[p], R, m},
+              scene_, pose, shape_[p], ShapeMotion{x, q_[p], v_pred_[p], w_pred_[p], P.v_m_s[p], w_half_[p], R, m},
               &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
               &slot_[nxt][p * max_blade_contacts_per_particle], &hits_[p * max_blade_contacts_per_particle], f, t, cc);
           n_new = static_cast<std::uint8_t>(found);

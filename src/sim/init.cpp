@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <utility>
+#include <vector>
 
 #include "wearstep/core/error.hpp"
 #include "wearstep/core/random.hpp"
@@ -13,6 +16,22 @@
 #include "wearstep/sim/time_step.hpp"
 
 namespace wearstep {
+
+namespace {
+// Interleaves the low 21 bits of x, y and z: the Z-order (Morton) key of a cell.
+std::uint64_t spread3(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+std::uint64_t morton3(std::uint64_t x, std::uint64_t y, std::uint64_t z) {
+  return spread3(x) | spread3(y) << 1 | spread3(z) << 2;
+}
+}  // namespace
 
 void place_particles(const Case& c, State& s) {
   SplitMix64 rng{c.init.seed};
@@ -78,6 +97,20 @@ void place_particles(const Case& c, State& s) {
       ++placed;
     }
   }
+  // Number the particles along a Z-order (Morton) curve of their lattice cells, so that
+  // neighbours in space are mostly neighbours in memory: the force loops then stream through
+  // the arrays instead of jumping (ids equal indices, so this order is kept for the whole run).
+  std::vector<std::pair<std::uint64_t, std::size_t>> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto cell = [&](int a, double lo) {
+      return static_cast<std::uint64_t>(std::max(0.0, std::floor((P.x_m[i][a] - lo) / spacing + 0.5)));
+    };
+    key[i] = {morton3(cell(0, -reach - spacing), cell(1, -reach - spacing), cell(2, z0 - spacing)), i};
+  }
+  std::sort(key.begin(), key.end());
+  std::vector<Vec3> sorted(n);
+  for (std::size_t i = 0; i < n; ++i) sorted[i] = P.x_m[key[i].second];
+  P.x_m = std::move(sorted);
   s.clock.rng_state = rng.state;
 }
 

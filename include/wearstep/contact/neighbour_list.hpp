@@ -12,6 +12,8 @@ namespace wearstep {
 struct PairList {
   std::vector<std::int32_t> i, j;
   std::size_t size() const { return i.size(); }
+  // The cell grid of the last build, kept so that rebuilds reuse the storage.
+  std::vector<std::int32_t> cell_of, cell_start, cell_particles, count;
 };
 
 // Rebuilds `out` (reusing its storage). `margin_m` >= 0 is the Verlet skin.
@@ -24,6 +26,8 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
 struct PairIncidence {
   std::vector<std::int32_t> start, pair;
   std::vector<std::uint8_t> first;
+  // Where pair k sits in the lists of its particles i and j: entries slot_i[k] and slot_j[k].
+  std::vector<std::int32_t> slot_i, slot_j;
 };
 void build_pair_incidence(const PairList& pairs, std::size_t n_particles, PairIncidence& out);
 

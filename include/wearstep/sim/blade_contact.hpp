@@ -2,6 +2,7 @@
 // Contacts of one sphere with the turning blade in one time step: detection in the blade frame,
 // history inheritance, the contact law, and what the tally needs. Used by the engine for every
 // particle near the blade; a free function so tests can drive it with prescribed motion.
+#include <cmath>
 #include <cstdint>
 
 #include "wearstep/contact/superquadric_contact.hpp"
@@ -29,6 +30,17 @@ struct BladeHit {           // one blade contact of one step, for the serial tal
   double overlap_m;
 };
 
+// The blade's rotation in one time step, computed once per step rather than per particle.
+struct BladePose {
+  double angle_rad = 0.0;
+  double cos = 1.0, sin = 0.0;
+  Quat to_blade = Quat::Identity();  // bowl frame -> blade frame, Rz(-angle)
+  static BladePose at(double angle_rad) {
+    return BladePose{angle_rad, std::cos(angle_rad), std::sin(angle_rad),
+                     Quat(Eigen::AngleAxisd(-angle_rad, Vec3::UnitZ()))};
+  }
+};
+
 struct SphereMotion {       // the particle, bowl frame
   Vec3 x_m;
   Vec3 v_m_s, omega_rad_s;               // predicted end-of-step velocities (dashpots)
@@ -44,18 +56,18 @@ struct ShapeMotion {        // a super-quadric particle, bowl frame
   double bounding_radius_m, mass_kg;
 };
 
-// Finds the sphere's blade contacts with the blade at `angle_rad`, inherits springs from
+// Finds the sphere's blade contacts with the blade at `pose`, inherits springs from
 // `old_slots` (same owning triangle first, else the closest normal with cos > 0.5, so a particle
 // sliding across the triangles of one face keeps its spring), applies the wall law, and writes
 // new_slots/hits (n of each, returned). Adds the contact forces and torques to force/torque.
 // Throws Error when more than max_blade_contacts_per_particle contacts are found.
-int blade_contacts(const Scene& scene, double angle_rad, const SphereMotion& p, const BladeSlot* old_slots,
+int blade_contacts(const Scene& scene, const BladePose& pose, const SphereMotion& p, const BladeSlot* old_slots,
                    int n_old, BladeSlot* new_slots, BladeHit* hits, Vec3& force_N, Vec3& torque_N_m);
 
 // The same for a super-quadric: candidates from the blade's grid within the bounding radius,
 // contacts by superquadric_mesh_contacts (one per flat face, edge or corner), the contact point
 // where it reports it. Counts its narrow-phase calls in `counters`.
-int blade_contacts_superquadric(const Scene& scene, double angle_rad, const SuperQuadric& shape, const ShapeMotion& p,
+int blade_contacts_superquadric(const Scene& scene, const BladePose& pose, const SuperQuadric& shape, const ShapeMotion& p,
                                 const BladeSlot* old_slots, int n_old, BladeSlot* new_slots, BladeHit* hits,
                                 Vec3& force_N, Vec3& torque_N_m, ContactCounters& counters);
 

@@ -60,6 +60,8 @@ class Engine {
   // torques for the reduction. w_half_*: the half-step angular velocities (spring stretch).
   inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
                              const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
+  // Pair k no longer touches: no spring, no force.
+  inline void deactivate_pair(std::size_t k);
   // Sum of the pair forces and torques on particle p, in increasing partner index.
   void gather_pair_forces(std::size_t p, Vec3& force_N, Vec3& torque_N_m) const;
   // After the per-particle force loop: swap the blade slot buffers, report a folded contact,
@@ -76,9 +78,21 @@ class Engine {
   PairList pairs_;
   PairIncidence incidence_;
   std::vector<Vec3> x_at_build_;
-  std::vector<Vec3> pair_xi_, pair_force_, pair_torque_i_, pair_torque_j_;
+  std::vector<Vec3> pair_xi_;
   std::vector<std::uint8_t> pair_active_;
+  // Each pair's force and torque on each of its particles, stored in the particles' incidence
+  // order (entry incidence_.slot_i[k] for particle i, slot_j[k] for j), so the per-particle sum
+  // reads one contiguous run; `contribution_on_` marks the entries of touching pairs.
+  struct Contribution {
+    Vec3 force_N, torque_N_m;
+  };
+  std::vector<Contribution> contribution_;
+  std::vector<std::uint8_t> contribution_on_;
   std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (normal in i's body frame)
+  // The previous list during a rebuild (kept to reuse its storage).
+  PairList spare_pairs_;
+  std::vector<Vec3> spare_xi_, spare_warm_;
+  std::vector<std::uint8_t> spare_active_;
   // Super-quadric particles: shapes, orientations and body-frame angular velocities in flight.
   bool sq_ = false;
   std::vector<SuperQuadric> shape_;
@@ -114,9 +128,18 @@ inline void Engine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b
   const ContactOutput out = linear_spring_dashpot(scene_.particle_law, in, scene_.dt_s);
   pair_xi_[k] = out.xi_m;
   pair_active_[k] = 1;
-  pair_force_[k] = out.force_N;
-  pair_torque_i_[k] = arm_a.cross(out.force_N);
-  pair_torque_j_[k] = arm_b.cross(Vec3(-out.force_N));
+  const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
+  contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
+  contribution_[ej] = Contribution{-out.force_N, arm_b.cross(Vec3(-out.force_N))};
+  contribution_on_[ei] = 1;
+  contribution_on_[ej] = 1;
+}
+
+inline void Engine::deactivate_pair(std::size_t k) {
+  pair_active_[k] = 0;
+  pair_xi_[k].setZero();
+  contribution_on_[incidence_.slot_i[k]] = 0;
+  contribution_on_[incidence_.slot_j[k]] = 0;
 }
 
 }  // namespace wearstep
