@@ -12,6 +12,7 @@
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
 #include "wearstep/shape/superquadric.hpp"
+#include "wearstep/sim/diagnostics.hpp"
 #include "wearstep/sim/engine.hpp"
 #include "wearstep/sim/init.hpp"
 #include "wearstep/sim/scene.hpp"
@@ -231,4 +232,48 @@ TEST_CASE("too many failed super-quadric contact searches stop the step without 
   CHECK_THAT(r.output, Catch::Matchers::Contains("super-quadric contact detection failed") &&
                            Catch::Matchers::Contains("superquadric.max_failure_rate"));
   CHECK_FALSE(std::filesystem::exists(out));
+}
+
+TEST_CASE("a settle begun with bounding spheres ends near the bed of a super-quadric settle", "[superquadric][init]") {
+  // The tiny case with super-quadrics settled 0.15 s: all as super-quadrics (A), the first 0.1 s
+  // as bounding spheres (B), or all of it as bounding spheres (C, the state at the swap).
+  Case c = read_case_file(source_path("tests/cases/tiny.ini"),
+                          {"particles.shape=superquadric", "time.settle_s=0.15", "time.warmup_revolutions=0"});
+  InitReport ra, rb, rc;
+  const State a = initialize_state(c, case_to_ini(c), nullptr, ra);
+  c.time.proxy_settle_s = 0.1;
+  const State b = initialize_state(c, case_to_ini(c), nullptr, rb);
+  c.time.proxy_settle_s = 0.15;
+  const State sc = initialize_state(c, case_to_ini(c), nullptr, rc);
+  CHECK(ra.proxy_settle_steps == 0);
+  CHECK(rb.proxy_settle_steps == static_cast<std::int64_t>(std::ceil(0.1 / rb.dt_s)));
+  CHECK(rc.proxy_settle_steps == rc.settle_steps);
+  CHECK(rb.settle_steps == ra.settle_steps);
+  // The bed: the proxy bed is looser before the swap and compacts in the remaining 0.05 s; it
+  // ends within 15% of the super-quadric bed's height (measured: +9%), never denser.
+  INFO("bed height: super-quadric " << ra.bed_height_m << " m, proxy then super-quadric " << rb.bed_height_m
+                                    << " m, proxy only " << rc.bed_height_m << " m");
+  CHECK(rb.bed_height_m / ra.bed_height_m < 1.15);
+  CHECK(rb.bed_height_m / ra.bed_height_m > 0.98);
+  // The swap makes no overlap deeper than the bounding spheres' (each shape lies inside its
+  // sphere), brute force over all pairs of C; and it is small against the thinnest half-axis.
+  const auto& P = sc.particles;
+  double sphere_overlap = 0.0, c_min = 1e9;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    c_min = std::min(c_min, P.shape[i].head<3>().minCoeff());
+    for (std::size_t j = i + 1; j < P.size(); ++j)
+      sphere_overlap = std::max(sphere_overlap, P.radius_m[i] + P.radius_m[j] - (P.x_m[i] - P.x_m[j]).norm());
+  }
+  const Overlaps o = largest_overlaps(c, sc);
+  INFO("at the swap: largest super-quadric overlap " << o.particle_m << " m, bounding spheres " << sphere_overlap << " m");
+  CHECK(o.particle_m <= sphere_overlap * (1.0 + 1e-6) + 1e-12);
+  CHECK(o.particle_m < 0.02 * c_min);
+
+  // Refused when longer than the settle itself, naming both keys.
+  try {
+    (void)read_case_file(source_path("tests/cases/tiny.ini"), {"time.settle_s=0.08", "time.proxy_settle_s=0.1"});
+    FAIL("a proxy settle longer than the settle was accepted");
+  } catch (const Error& e) {
+    CHECK_THAT(e.what(), Catch::Matchers::Contains("time.proxy_settle_s") && Catch::Matchers::Contains("time.settle_s"));
+  }
 }

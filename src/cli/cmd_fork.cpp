@@ -26,7 +26,7 @@ const std::set<std::string> rebuild_keys = {
     "particles.count",       "particles.d_min_m",      "particles.d_max_m",       "particles.density_kg_m3",
     "particles.blockiness_min", "particles.blockiness_max", "particles.aspect_b_min", "particles.aspect_b_max",
     "particles.aspect_c_min", "particles.aspect_c_max",
-    "init.seed",             "time.settle_s",          "time.warmup_revolutions"};
+    "init.seed",             "time.settle_s",          "time.proxy_settle_s",          "time.warmup_revolutions"};
 // Keys that fix the current window's time steps: they may change only between windows.
 const std::set<std::string> window_keys = {"blade.rpm", "time.steps_per_collision", "time.dt_s",
                                            "time.window_revolutions"};

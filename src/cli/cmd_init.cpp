@@ -67,9 +67,12 @@ int cmd_init(const std::vector<std::string>& args) {
     const auto w0 = std::chrono::steady_clock::now();
     write_checkpoint(out_path, s, force);
     const double write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    std::printf("wrote %s: %zu particles, bed height %.2f mm, kinetic energy %.3g J, %lld settle + %lld warm-up steps, %s\n",
+    const std::string proxy = report.proxy_settle_steps > 0
+                                  ? " (" + std::to_string(report.proxy_settle_steps) + " with bounding spheres)"
+                                  : std::string();
+    std::printf("wrote %s: %zu particles, bed height %.2f mm, kinetic energy %.3g J, %lld settle%s + %lld warm-up steps, %s\n",
                 out_path.c_str(), s.particles.size(), report.bed_height_m * 1e3, report.kinetic_energy_J,
-                static_cast<long long>(report.settle_steps), static_cast<long long>(report.warmup_steps),
+                static_cast<long long>(report.settle_steps), proxy.c_str(), static_cast<long long>(report.warmup_steps),
                 format_duration(wall).c_str());
     if (!quiet) print_checkpoint_size(out_path, s.particles.size(), write_s);
     return exit_ok;

@@ -193,6 +193,9 @@ constexpr KeySpec kSchema[] = {
     {.key = "time.settle_s", .field = [](Case& c) -> auto& { return c.time.settle_s; },
      .unit = "s", .range = at_least(0),
      .description = "settling time under gravity in init, blade still"},
+    {.key = "time.proxy_settle_s", .field = [](Case& c) -> auto& { return c.time.proxy_settle_s; },
+     .unit = "s", .range = at_least(0),
+     .description = "super-quadrics: the first part of settle_s with each particle as its bounding sphere (cheap)"},
 
     {.key = "init.seed", .field = [](Case& c) -> auto& { return c.init.seed; }, .unit = "-",
      .description = "random seed for diameters and placement"},
@@ -469,6 +472,11 @@ void check_consistency(const Case& c, const std::string& where) {
   ordered(p.blockiness_min, p.blockiness_max, "particles.blockiness_min", "particles.blockiness_max");
   ordered(p.aspect_b_min, p.aspect_b_max, "particles.aspect_b_min", "particles.aspect_b_max");
   ordered(p.aspect_c_min, p.aspect_c_max, "particles.aspect_c_min", "particles.aspect_c_max");
+  if (c.time.proxy_settle_s > c.time.settle_s) {
+    refuse(where + ": time.proxy_settle_s = " + f(c.time.proxy_settle_s) + " s is longer than time.settle_s = " +
+           f(c.time.settle_s) + " s: the bounding-sphere settle is the first part of the settle; allowed: "
+           "proxy_settle_s <= settle_s");
+  }
   // A quarter of the bowl leaves room for the blade and several particles across the radius.
   if (p.d_max_m >= D / 4) {
     const std::string what =

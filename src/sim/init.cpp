@@ -139,13 +139,46 @@ State initialize_state(const Case& c, const std::string& case_text, const Progre
   Scene scene = make_scene(c, s, dt);
   const double omega = scene.blade_omega_rad_s;
   scene.blade_omega_rad_s = 0.0;  // settle with the blade still
+  const std::int64_t every = 2000;
+  std::int64_t settled = 0;
+  if (scene.superquadric && c.time.proxy_settle_s > 0.0) {
+    // The first part of the settle with every super-quadric replaced by its bounding sphere
+    // (radius_m; the real mass and the largest principal inertia), orientations frozen: the
+    // sphere path is ~20x cheaper. Each super-quadric lies inside its sphere, so the swap back
+    // creates no new overlap; the bed is looser than a super-quadric bed, and the rest of the
+    // settle lets it compact. Springs of the proxy contacts are dropped at the swap, and so is
+    // the proxies' spin (a rolling sphere's spin is not the shape's).
+    report.proxy_settle_steps = std::min<std::int64_t>(
+        report.settle_steps, static_cast<std::int64_t>(std::ceil(c.time.proxy_settle_s / dt)));
+    Scene proxy = scene;
+    proxy.superquadric = false;
+    auto& P = s.particles;
+    std::vector<Vec3> inertia = P.inertia_kg_m2;
+    for (auto& I : P.inertia_kg_m2) I = Vec3::Constant(I.maxCoeff());
+    {
+      Engine engine(proxy, s);
+      for (; settled < report.proxy_settle_steps; ++settled) {
+        engine.step(s.blade.angle_rad);
+        if (progress && ((settled + 1) % every == 0 || settled + 1 == report.proxy_settle_steps))
+          progress(Progress{"settle as spheres", settled + 1, report.proxy_settle_steps, 0.0,
+                            static_cast<std::int64_t>(P.size())});
+      }
+    }
+    P.inertia_kg_m2 = std::move(inertia);
+    for (std::size_t p = 0; p < P.size(); ++p) {
+      P.omega_rad_s[p].setZero();
+      P.torque_N_m[p].setZero();
+    }
+    s.pair_history = PairHistory{};
+    s.wall_history = WallHistory{};
+  }
   {
     Engine engine(scene, s);
-    const std::int64_t every = 2000;
-    for (std::int64_t i = 0; i < report.settle_steps; ++i) {
+    for (std::int64_t i = settled; i < report.settle_steps; ++i) {
       engine.step(s.blade.angle_rad);
       if (progress && ((i + 1) % every == 0 || i + 1 == report.settle_steps))
-        progress(Progress{"settle", i + 1, report.settle_steps, 0.0, static_cast<std::int64_t>(s.particles.size())});
+        progress(Progress{"settle", i + 1 - settled, report.settle_steps - settled, 0.0,
+                          static_cast<std::int64_t>(s.particles.size())});
     }
     engine.store_histories();
   }
@@ -153,7 +186,6 @@ State initialize_state(const Case& c, const std::string& case_text, const Progre
   const double start_angle = s.blade.angle_rad;
   {
     Engine engine(scene, s);
-    const std::int64_t every = 2000;
     for (std::int64_t i = 0; i < report.warmup_steps; ++i) {
       engine.step(start_angle + omega * dt * static_cast<double>(i + 1));
       if (progress && ((i + 1) % every == 0 || i + 1 == report.warmup_steps))

@@ -63,6 +63,7 @@ struct TimeSpec {
   double window_revolutions = 2.0;   // blade revolutions per wear window (one `step`)
   double warmup_revolutions = 0.5;   // revolutions turned by `init` after settling
   double settle_s = 0.3;             // settling time under gravity in `init`, blade still
+  double proxy_settle_s = 0.0;       // super-quadrics: the first part of settle_s run with bounding spheres
 };
 
 struct WearSpec {

@@ -13,6 +13,7 @@ struct InitReport {
   double bed_height_m = 0.0;
   double kinetic_energy_J = 0.0;
   std::int64_t settle_steps = 0;
+  std::int64_t proxy_settle_steps = 0;  // of settle_steps, run with bounding spheres
   std::int64_t warmup_steps = 0;
   double dt_s = 0.0;
 };
