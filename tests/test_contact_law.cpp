@@ -1,11 +1,18 @@
 // Analytic tests of the contact law and the integrator (PHYSICS.md sections 2-4).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <sstream>
+#include <string>
 
+#include "cli_fixture.hpp"
 #include "fixtures.hpp"
 #include "wearstep/physics/contact_law.hpp"
 #include "wearstep/physics/contact_point.hpp"
 #include "wearstep/sim/engine.hpp"
+#include "wearstep/io/case.hpp"
+#include "wearstep/sim/init.hpp"
+#include "wearstep/sim/time_step.hpp"
+#include "wearstep/sim/window.hpp"
 
 using namespace wearstep;
 using namespace wearstep::test;
@@ -270,4 +277,56 @@ TEST_CASE("a time step above the stability limit is caught as an instability", "
   // Stable at half the limit: it bounces on its spring at a few mm/s.
   CHECK(run_with(0.5, 200000) < 0.05);
   CHECK_THROWS_WITH(run_with(1.2, 200000), Catch::Matchers::Contains("unstable") && Catch::Matchers::Contains("time step"));
+}
+
+TEST_CASE("springs soft enough for overlaps to approach the clearance are reported with the ratio", "[physics][stability]") {
+  // The tiny case (0.1 mm clearances) at its own k_n and at k_n = 2 N/m: a particle's weight
+  // alone then presses it 21 um into the floor, the bed's weight several times that. The window
+  // must warn, giving the measured overlap as a fraction of the clearance; the stiff case not.
+  auto warnings_with = [](const std::string& k_n, double& overlap_over_clearance) {
+    const Case c = read_case_file(source_path("tests/cases/tiny.ini"),
+                                  {"contact.k_n_N_per_m=" + k_n, "time.warmup_revolutions=0.01"});
+    InitReport report;
+    State s = initialize_state(c, case_to_ini(c), nullptr, report);
+    WindowOptions o;
+    o.until_fraction = 0.2;
+    const WindowResult r = run_window(c, s, o);
+    const double clearance = std::min(c.blade.floor_clearance_m, c.blade.wall_clearance_m);
+    overlap_over_clearance = std::max(r.counters.max_overlap_blade_m, r.counters.max_overlap_wall_m) / clearance;
+    return r.warnings;
+  };
+  double stiff_ratio = 0.0, soft_ratio = 0.0;
+  const auto stiff = warnings_with("2000", stiff_ratio);
+  const auto soft = warnings_with("2", soft_ratio);
+  INFO("overlap / clearance: k_n 2000 N/m " << stiff_ratio << ", 2 N/m " << soft_ratio);
+  CHECK(stiff.empty());
+  CHECK(stiff_ratio < 0.5);
+  REQUIRE(soft.size() == 1);
+  CHECK(soft_ratio > 0.5);
+  CHECK_THAT(soft[0], Catch::Matchers::Contains("of the smallest clearance") &&
+                          Catch::Matchers::Contains("contact.k_n_N_per_m"));
+  // The ratio in the message is the measured one (three significant digits).
+  std::ostringstream ratio;
+  ratio.precision(3);
+  ratio << soft_ratio;
+  CHECK_THAT(soft[0], Catch::Matchers::Contains(ratio.str()));
+}
+
+TEST_CASE("a blade fast enough to pass a particle in one step is refused at start-up", "[physics][stability]") {
+  // Tunnelling limit dt <= 0.1 r_min / (2 x tip speed): a particle may meet the blade head-on.
+  // The tiny case's blade tip (5.9 mm radius) at 200 rpm moves 0.12 m/s: far inside. At
+  // 40,000 rpm (25 m/s) the derived time step (~5 us) lets a particle of radius 0.725 mm move
+  // about a third of its radius relative to the blade per step: refused, naming the limit.
+  const std::string tiny = source_path("tests/cases/tiny.ini");
+  const TimeStepInfo slow = derive_time_step(read_case_file(tiny));
+  CHECK(slow.dt_s < slow.tunnelling_limit_s);
+  const Case fast = read_case_file(tiny, {"blade.rpm=40000"});
+  const double tip_m_s = 40000.0 * 2.0 * pi / 60.0 * (0.5 * fast.bowl.diameter_m - fast.blade.wall_clearance_m);
+  const TimeStepInfo forced = derive_time_step(fast, /*allow_unstable=*/true);
+  CHECK(std::abs(forced.tip_speed_m_s - tip_m_s) <= 1e-9 * tip_m_s);
+  CHECK(std::abs(forced.tunnelling_limit_s - 0.1 * 0.5 * fast.particles.d_min_m / (2.0 * forced.tip_speed_m_s)) <=
+        1e-3 * forced.tunnelling_limit_s);
+  REQUIRE(forced.dt_s > forced.tunnelling_limit_s);
+  CHECK_THROWS_WITH(derive_time_step(fast), Catch::Matchers::Contains("10% of its radius") &&
+                                                Catch::Matchers::Contains("tip speed"));
 }

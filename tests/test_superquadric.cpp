@@ -612,9 +612,21 @@ TEST_CASE("the fallback alone (expanding polytope) agrees with Newton", "[superq
   CHECK(separated > 10);
 }
 
-TEST_CASE("robustness figures at blockiness up to 20 and aspect 0.3 (issue 7)", "[superquadric]") {
+TEST_CASE("beyond the paper's shapes (blockiness up to 20, aspect 0.3): fallback bounded, no silent failure", "[superquadric][stability]") {
+  // The stability envelope of the contact detection (docs/superquadric.md): at m <= 20 and
+  // aspect >= 0.3 Newton needs the fallback in 1.5% of cold pairs (measured 2026-12-15); bound
+  // it at 5%. Every answer is finite, agrees with the reference search (overlap to 1%, normal to
+  // 1 degree, same touching verdict) or is marked failed, and failures stay below the default
+  // superquadric.max_failure_rate (1e-3), above which a step stops.
   const Stats st = run_random_pairs(2000, 20.0, 0.3, 99);
   CHECK(st.non_finite == 0);
+  CHECK(st.uncertified == 0);
+  CHECK(st.verdict_bad == 0);
+  CHECK(st.overlap_bad == 0);
+  CHECK(st.normal_bad == 0);
+  CHECK(st.compared > 1800);
+  CHECK(st.counters.fallback_rate() <= 0.05);
+  CHECK(st.counters.failure_rate() <= 1e-3);
   WARN("super-quadric pairs m <= 20, aspect >= 0.3: " << st.counters.evaluated << " evaluated, mean iterations "
        << st.counters.mean_iterations() << " (warm-started " << st.warm_iterations << "), fallback rate "
        << st.counters.fallback_rate() << ", failure rate " << st.counters.failure_rate() << ", worst residual "

@@ -6,7 +6,11 @@
 #
 # Each case gets a bench start state (settled for BENCH_SETTLE_S, blade turned
 # BENCH_WARMUP_REV), made once and kept in BENCH_DIR; then `step --max-steps BENCH_STEPS` is
-# timed from it at each thread count (the time loop alone, no setup or I/O).
+# timed from it at each thread count (the time loop alone, no setup or I/O). Super-quadric
+# starts are cheaper to make: the first BENCH_SQ_PROXY_S of the settle runs with bounding
+# spheres (time.proxy_settle_s) and the blade turns only BENCH_SQ_WARMUP_REV; a full
+# super-quadric settle of case 3 would take over an hour here. BENCH_SQ_STEPS (default
+# BENCH_STEPS / 6) time steps are timed for super-quadric cases.
 #
 # Case names: a file cases/NAME.ini, or NAME-sphere / NAME-sq for cases/NAME.ini with
 # particles.shape forced to sphere / superquadric.
@@ -23,6 +27,9 @@ steps=${BENCH_STEPS:-3000}
 settle=${BENCH_SETTLE_S:-0.15}
 warmup=${BENCH_WARMUP_REV:-0.1}
 threads=${BENCH_THREADS:-"1 2"}
+sq_proxy=${BENCH_SQ_PROXY_S:-0.13}
+sq_warmup=${BENCH_SQ_WARMUP_REV:-0.02}
+sq_steps=${BENCH_SQ_STEPS:-$((steps / 6))}
 liggghts_cases=${BENCH_LIGGGHTS-"mini case3-sphere"}
 [ -x "$bin" ] || { echo "build first: bash tools/setup.sh" >&2; exit 1; }
 mkdir -p "$dir"
@@ -35,19 +42,38 @@ case_args() {
   elif [ "${c%-sq}" != "$c" ] && [ -f "cases/${c%-sq}.ini" ]; then echo "cases/${c%-sq}.ini --set particles.shape=superquadric"
   else echo "no case file for bench case '$c'" >&2; exit 1; fi
 }
+# true when the bench case runs super-quadrics
+is_sq() {
+  local args
+  args=$(case_args "$1")
+  case "$args" in
+    *shape=superquadric*) return 0 ;;
+    *shape=sphere*) return 1 ;;
+  esac
+  grep -Eq '^[[:space:]]*shape[[:space:]]*=[[:space:]]*superquadric' "${args%% *}"
+}
 json_field() { sed -n "s/.*\"$1\": \([-0-9.e+]*\).*/\1/p" | head -1; }
 
 results=()
 for c in $cases; do
   start="$dir/$c-start.h5"
+  c_steps=$steps
+  if is_sq "$c"; then c_steps=$sq_steps; fi
   if [ ! -f "$start" ]; then
-    echo "== $c: making the bench start state (settle ${settle} s, warm-up ${warmup} rev)" >&2
-    # shellcheck disable=SC2046
-    "$bin" init $(case_args "$c") -o "$start" --set time.settle_s="$settle" --set time.warmup_revolutions="$warmup" --quiet
+    if is_sq "$c"; then
+      echo "== $c: making the bench start state (settle ${settle} s, the first ${sq_proxy} s as bounding spheres, warm-up ${sq_warmup} rev)" >&2
+      # shellcheck disable=SC2046
+      "$bin" init $(case_args "$c") -o "$start" --set time.settle_s="$settle" --set time.proxy_settle_s="$sq_proxy" \
+        --set time.warmup_revolutions="$sq_warmup" --quiet
+    else
+      echo "== $c: making the bench start state (settle ${settle} s, warm-up ${warmup} rev)" >&2
+      # shellcheck disable=SC2046
+      "$bin" init $(case_args "$c") -o "$start" --set time.settle_s="$settle" --set time.warmup_revolutions="$warmup" --quiet
+    fi
   fi
   n=$("$bin" inspect "$start" --json | sed -n 's/^  "particles": \([0-9]*\),$/\1/p')
   for t in $threads; do
-    out=$("$bin" step "$start" -o "$dir/$c-t$t.h5" --force --quiet --threads "$t" --max-steps "$steps")
+    out=$("$bin" step "$start" -o "$dir/$c-t$t.h5" --force --quiet --threads "$t" --max-steps "$c_steps")
     ps=$(echo "$out" | sed -n 's/.* \([0-9.]*\) M particle-steps\/s.*/\1/p')
     cs=$(echo "$out" | sed -n 's/.* \([0-9.]*\) M contacts\/s.*/\1/p')
     cpp=$(echo "$out" | sed -n 's/.*(\([0-9.e+-]*\) contacts per particle-step).*/\1/p')
@@ -74,7 +100,7 @@ if [ -n "$liggghts_cases" ]; then
 fi
 
 echo
-echo "wearstep engine benchmark, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, ${steps} time steps per run"
+echo "wearstep engine benchmark, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, ${steps} time steps per run (super-quadrics: ${sq_steps})"
 printf '%-13s %9s %3s %12s %12s %10s %12s %9s %8s %9s %10s %9s\n' case particles thr "M p-steps/s" "M contacts/s" \
   "ns/contact" "contacts/p-s" "bytes/p" speed-up "SQ iters" "fallback" "failed"
 declare -A one rate
