@@ -8,7 +8,7 @@
 # BENCH_WARMUP_REV), made once and kept in BENCH_DIR; then `step --max-steps BENCH_STEPS` is
 # timed from it at each thread count (the time loop alone, no setup or I/O). Super-quadric
 # starts are cheaper to make: the first BENCH_SQ_PROXY_S of the settle runs with bounding
-# spheres (time.proxy_settle_s) and the blade turns only BENCH_SQ_WARMUP_REV; a full
+# spheres (time.proxy_settle_s), then the blade turns BENCH_SQ_WARMUP_REV (0.12); a full
 # super-quadric settle of case 3 would take over an hour here. BENCH_SQ_STEPS (default
 # BENCH_STEPS / 6) time steps are timed for super-quadric cases.
 #
@@ -28,7 +28,7 @@ settle=${BENCH_SETTLE_S:-0.15}
 warmup=${BENCH_WARMUP_REV:-0.1}
 threads=${BENCH_THREADS:-"1 2"}
 sq_proxy=${BENCH_SQ_PROXY_S:-0.13}
-sq_warmup=${BENCH_SQ_WARMUP_REV:-0.02}
+sq_warmup=${BENCH_SQ_WARMUP_REV:-0.12}
 sq_steps=${BENCH_SQ_STEPS:-$((steps / 6))}
 liggghts_cases=${BENCH_LIGGGHTS-"mini case3-sphere"}
 [ -x "$bin" ] || { echo "build first: bash tools/setup.sh" >&2; exit 1; }
