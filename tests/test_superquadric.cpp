@@ -1082,3 +1082,44 @@ TEST_CASE("mesh contacts of blocky particles are one per flat face or edge or co
               .norm() < 1e-12);
   }
 }
+
+TEST_CASE("a certified gap outlasts any motion smaller than it", "[superquadric]") {
+  // The engine skips a pair's search while the separation g = -f proven at the last search
+  // exceeds the relative displacement plus each body's rotation angle times its bounding radius
+  // (engine_superquadric.cpp). Check the bound itself: separated random pairs, then random
+  // moves and turns using up to 99% of the gap; a fresh search must still find them apart.
+  std::mt19937_64 rng(77);
+  int checked = 0;
+  double tightest = 1e9;  // smallest (true gap - certified gap left) / L seen
+  for (int trial = 0; trial < 3000; ++trial) {
+    auto shape = [&](double a) {
+      return SuperQuadric{a, a * uniform(rng, 0.5, 1.0), a * uniform(rng, 0.5, 1.0), uniform(rng, 2.0, 8.0)};
+    };
+    const SuperQuadric A = shape(1.0), B = shape(uniform(rng, 0.5, 2.0));
+    const Quat qA = random_quat(rng), qB = random_quat(rng);
+    const Vec3 u = random_unit(rng);
+    const double t0 = superquadric_support(A, qA.toRotationMatrix().transpose() * (-u)) +
+                      superquadric_support(B, qB.toRotationMatrix().transpose() * u);
+    const Vec3 xA = (t0 + uniform(rng, 0.001, 0.2)) * u;
+    const ShapeContact c0 = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB);
+    if (c0.touching || !(c0.overlap_m < 0.0)) continue;  // rejected by the boxes: no gap to certify
+    const double gap = -c0.overlap_m;
+    // Spend a random share of 99% of the gap on translation and on the two rotations.
+    const double budget = 0.99 * gap * uniform(rng, 0.2, 1.0);
+    const double s1 = uniform(rng, 0.0, 1.0), s2 = uniform(rng, 0.0, 1.0 - s1);
+    const Vec3 move = s1 * budget * random_unit(rng);
+    const double turn_A = s2 * budget / superquadric_bounding_radius_m(A);
+    const double turn_B = (1.0 - s1 - s2) * budget / superquadric_bounding_radius_m(B);
+    const Quat qA2 = Quat(Eigen::AngleAxisd(turn_A, random_unit(rng))) * qA;
+    const Quat qB2 = Quat(Eigen::AngleAxisd(turn_B, random_unit(rng))) * qB;
+    const ShapeContact c1 = superquadric_pair_contact(A, xA + move, qA2, B, Vec3::Zero(), qB2);
+    REQUIRE_FALSE(c1.touching);
+    const double L = std::min({A.a_m, A.b_m, A.c_m, B.a_m, B.b_m, B.c_m});
+    // (The new search stops at the first direction that proves separation, so its own gap may
+    // be smaller than the one left; only the verdict is a property.)
+    if (c1.overlap_m < 0.0) tightest = std::min(tightest, (-c1.overlap_m - (gap - budget)) / L);
+    ++checked;
+  }
+  INFO("pairs checked " << checked << ", tightest margin " << tightest << " L");
+  CHECK(checked > 1000);
+}

@@ -176,6 +176,7 @@ void walk_trajectory(S& s, V& v) {
   v.array("/contacts/pair/id_b", pair.id_b, "pairs");
   v.vecs("/contacts/pair/xi_m", pair.xi_m, "pairs");
   v.vecs("/contacts/pair/warm_start", pair.warm_start, "pairs");
+  v.optional_array("/contacts/pair/gap_m", pair.gap_m, "pairs", 3);
 
   auto& wall = s.wall_history;
   v.group("/contacts/wall");
@@ -307,6 +308,11 @@ class SizeChecker {
   void vecs(const char* path, const std::vector<E>& v, const char* tag) {
     see(path, v.size(), tag);
   }
+  // Added in a later format: empty (all zero) or one row per tagged row.
+  template <class T>
+  void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
+    if (!v.empty()) see(path, v.size(), tag);
+  }
   template <class M>
   void matrix(const char* path, const M& m, const char* tag) {
     see(path, static_cast<std::size_t>(m.rows()), tag);
@@ -431,6 +437,11 @@ class ContentHasher {
     bytes(path);
     word(v.size());
     for (const T& x : v) word(bits(x));
+  }
+  // An all-zero (or absent) optional array is no information: the state of an older file.
+  template <class T>
+  void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
+    if (std::any_of(v.begin(), v.end(), [](const T& x) { return x != T{}; })) array(path, v, tag);
   }
   template <class E>
   void vecs(const char* path, const std::vector<E>& v, const char*) {
@@ -560,11 +571,23 @@ class Writer {
              std::string("cannot create group ") + path);
   }
   template <class T>
-  void array(const char* path, const std::vector<T>& v, const char*) {
+  void array(const char* path, const std::vector<T>& v, const char* tag) {
+    rows_[tag] = v.size();
     write_array(io_, file_, path, v.data(), v.size(), 0);
   }
+  // Written in full (zeros when the state leaves it empty), so a file always has it.
+  template <class T>
+  void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
+    if (!v.empty()) {
+      array(path, v, tag);
+      return;
+    }
+    const std::vector<T> zeros(rows_[tag], T{});
+    write_array(io_, file_, path, zeros.data(), zeros.size(), 0);
+  }
   template <class E>
-  void vecs(const char* path, const std::vector<E>& v, const char*) {
+  void vecs(const char* path, const std::vector<E>& v, const char* tag) {
+    rows_[tag] = v.size();
     constexpr int n = E::RowsAtCompileTime;
     std::vector<double> flat(n * v.size());
     for (std::size_t i = 0; i < v.size(); ++i)
@@ -589,6 +612,7 @@ class Writer {
  private:
   const Io& io_;
   hid_t file_;
+  std::map<std::string, std::size_t> rows_;  // rows of each tag written so far
 };
 
 Handle file_access_properties(const Io& io) {
@@ -746,7 +770,7 @@ std::string read_text(const Io& io, const Holder& h) {
 
 class Reader {
  public:
-  Reader(const Io& io, hid_t file) : io_(io), file_(file) {}
+  Reader(const Io& io, hid_t file, int version) : io_(io), file_(file), version_(version) {}
 
   void group(const char* path) {
     if (H5Lexists(file_, path, H5P_DEFAULT) <= 0) io_.fail(std::string("group ") + path + " missing");
@@ -755,6 +779,16 @@ class Reader {
   template <class T>
   void array(const char* path, std::vector<T>& out, const char* tag) {
     out = read_flat<T>(path, 0, tag);
+  }
+  // Absent from files older than format `since`: zeros, one per row of the tag.
+  template <class T>
+  void optional_array(const char* path, std::vector<T>& out, const char* tag, int since) {
+    if (version_ >= since) {
+      array(path, out, tag);
+      return;
+    }
+    const RowCounts::Entry* e = counts_.find(tag);
+    out.assign(e ? static_cast<std::size_t>(e->rows) : 0, T{});
   }
   template <class E>
   void vecs(const char* path, std::vector<E>& out, const char* tag) {
@@ -811,11 +845,12 @@ class Reader {
 
   const Io& io_;
   hid_t file_;
+  int version_;
   RowCounts counts_;
 };
 
 // Name and version first: nothing else in a foreign or newer file is trusted.
-void check_format(const Io& io, hid_t file) {
+int check_format(const Io& io, hid_t file) {
   if (H5Aexists(file, "format") <= 0) io.fail("not a wearstep checkpoint (format attribute missing)");
   const Holder format = open_attribute(io, file, "format");
   {
@@ -837,18 +872,19 @@ void check_format(const Io& io, hid_t file) {
   const std::string supported = std::to_string(checkpoint_format_version);
   if (version > checkpoint_format_version)
     io.fail("format version " + std::to_string(version) + " is newer than this program supports (" + supported + ")");
-  if (version != checkpoint_format_version)
-    io.fail("format version " + std::to_string(version) + " is not supported (this program reads version " + supported +
-            ")");
+  if (version < checkpoint_format_oldest_readable)
+    io.fail("format version " + std::to_string(version) + " is not supported (this program reads versions " +
+            std::to_string(checkpoint_format_oldest_readable) + " to " + supported + ")");
+  return static_cast<int>(version);
 }
 
 State read_file(const Io& io) {
   const Handle fapl = file_access_properties(io);
   const Handle file =
       io.open(H5Fopen(io.path.c_str(), H5F_ACC_RDONLY, fapl.get()), H5Fclose, "not an HDF5 file or truncated");
-  check_format(io, file.get());
+  const int version = check_format(io, file.get());
   State s;
-  Reader reader(io, file.get());
+  Reader reader(io, file.get(), version);
   walk_trajectory(s, reader);
   walk_provenance(s, reader);
   if (const auto problem = find_inconsistency(s)) io.fail(*problem);

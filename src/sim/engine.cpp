@@ -37,6 +37,8 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     q_.resize(n_);
     omega_body_.assign(n_, Vec3::Zero());
     w_half_.assign(n_, Vec3::Zero());
+    drift_m_.assign(n_, Vec3::Zero());
+    turn_rad_.assign(n_, 0.0);
     for (std::size_t p = 0; p < n_; ++p) {
       shape_[p] = particle_shape(P, p);
       q_[p] = particle_orientation(P, p);
@@ -57,6 +59,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     }
     pair_xi_[k] = H.xi_m[h];
     if (h < H.warm_start.size()) pair_warm_[k] = H.warm_start[h];
+    if (h < H.gap_m.size()) pair_gap_[k] = H.gap_m[h];
     // Super-quadric rows may be near pairs kept only for their warm start (no spring).
     pair_active_[k] = !sq_ || H.xi_m[h].squaredNorm() > 0.0 ? 1 : 0;
   }
@@ -91,10 +94,12 @@ void Engine::rebuild_neighbours() {
   std::swap(old_xi, pair_xi_);
   std::swap(old_active, pair_active_);
   std::swap(old_warm, pair_warm_);
+  std::swap(spare_gap_, pair_gap_);
   build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_);
   const std::size_t m = pairs_.size();
   pair_xi_.assign(m, Vec3::Zero());
   pair_warm_.assign(m, Vec3::Zero());
+  pair_gap_.assign(m, 0.0);
   pair_active_.assign(m, 0);
   std::size_t o = 0;
   for (std::size_t k = 0; k < m && o < old.size(); ++k) {
@@ -105,6 +110,7 @@ void Engine::rebuild_neighbours() {
     if (o < old.size() && old.i[o] == pairs_.i[k] && old.j[o] == pairs_.j[k]) {
       pair_xi_[k] = old_xi[o];
       pair_warm_[k] = old_warm[o];
+      pair_gap_[k] = spare_gap_[o];
       pair_active_[k] = old_active[o];
       ++o;
     }
@@ -339,6 +345,7 @@ void Engine::store_histories() const {
     H.id_b.push_back(pairs_.j[k]);
     H.xi_m.push_back(pair_xi_[k]);
     H.warm_start.push_back(pair_warm_[k]);
+    H.gap_m.push_back(pair_gap_[k]);
   }
   WallHistory& W = s_.wall_history;
   W = WallHistory{};

@@ -40,15 +40,31 @@ void Engine::compute_pair_forces_sq() {
       if (!(d.squaredNorm() < r_sum * r_sum)) {
         if (pair_active_[k]) deactivate_pair(k);
         pair_warm_[k].setZero();
+        pair_gap_[k] = 0.0;
         continue;
+      }
+      // Certified gap: a separation g proven along some direction n shrinks by at most the
+      // relative displacement plus each body's rotation angle times its bounding radius (no
+      // point of a body moves further). While the gap outlasts that motion the pair cannot
+      // touch, and the search is skipped (warm start kept as it is).
+      if (pair_gap_[k] > 0.0) {
+        const double motion = ((drift_m_[a] - drift_m_[b]).norm() + P.radius_m[a] * turn_rad_[a] +
+                               P.radius_m[b] * turn_rad_[b]) * (1.0 + 1e-9);
+        if (pair_gap_[k] > motion) {
+          pair_gap_[k] -= motion;
+          continue;
+        }
       }
       const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
       const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], q_[a], shape_[b], P.x_m[b], q_[b], opts, warm, &cc);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (!c.touching) {
+        // f < 0 at the reported direction proves a gap of -f (less a margin for rounding).
+        pair_gap_[k] = std::max(0.0, -c.overlap_m * (1.0 - 1e-9) - 1e-12 * r_sum);
         deactivate_pair(k);
         continue;
       }
+      pair_gap_[k] = 0.0;
       ++touching;
       max_overlap = std::max(max_overlap, c.overlap_m);
       // c.normal points from b towards a; the force acts at the midpoint of the deepest points.
@@ -146,11 +162,18 @@ void Engine::step_superquadric(double blade_angle_after_rad) {
   for (std::size_t p = 0; p < n_; ++p) {
     const Vec3 a = P.force_N[p] / P.mass_kg[p];
     P.v_m_s[p] += half * a;
+    const Vec3 x_old = P.x_m[p];
     P.x_m[p] += dt * P.v_m_s[p];
+    drift_m_[p] = P.x_m[p] - x_old;
     v_pred_[p] = P.v_m_s[p] + half * a;
     RotationState rs{q_[p], q_[p].conjugate() * P.omega_rad_s[p]};
     const Vec3& I = P.inertia_kg_m2[p];
     rotation_drift(rs, I, P.torque_N_m[p], dt);
+    {
+      // Angle of the drift's rotation, 2 atan2(|v|, |w|) of q_old^-1 q_new (accurate when small).
+      const Quat dq = q_[p].conjugate() * rs.q;
+      turn_rad_[p] = 2.0 * std::atan2(dq.vec().norm(), std::abs(dq.w())) * (1.0 + 1e-9) + 1e-15;
+    }
     q_[p] = rs.q;
     omega_body_[p] = rs.omega_body_rad_s;
     w_half_[p] = rs.q * rs.omega_body_rad_s;

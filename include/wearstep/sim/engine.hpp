@@ -89,9 +89,11 @@ class Engine {
   std::vector<Contribution> contribution_;
   std::vector<std::uint8_t> contribution_on_;
   std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (normal in i's body frame)
+  std::vector<double> pair_gap_;         // super-quadric pairs: certified separation left (m)
   // The previous list during a rebuild (kept to reuse its storage).
   PairList spare_pairs_;
   std::vector<Vec3> spare_xi_, spare_warm_;
+  std::vector<double> spare_gap_;
   std::vector<std::uint8_t> spare_active_;
   // Super-quadric particles: shapes, orientations and body-frame angular velocities in flight.
   bool sq_ = false;
@@ -99,6 +101,10 @@ class Engine {
   std::vector<Quat> q_;
   std::vector<Vec3> omega_body_;
   std::vector<Vec3> w_half_;
+  // This step's drift of each super-quadric: displacement and rotation angle (bounds the change
+  // of any separation, for the certified-gap skip).
+  std::vector<Vec3> drift_m_;
+  std::vector<double> turn_rad_;
   struct alignas(64) PaddedCounters {
     ContactCounters c;
   };

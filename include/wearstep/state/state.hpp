@@ -51,6 +51,10 @@ struct PairHistory {
   // of the next contact search (zero for spheres). Part of the state: a restart must search
   // from the same start to land on the same bits.
   std::vector<Vec3> warm_start;
+  // Super-quadric pairs: a certified lower bound of their separation (m; 0 when touching or
+  // unknown). The search is skipped while the pair's motion since the bound was proven cannot
+  // have closed it; part of the state for the same reason as warm_start.
+  std::vector<double> gap_m;
   std::size_t size() const { return id_a.size(); }
 };
 
