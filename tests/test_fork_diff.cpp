@@ -79,3 +79,23 @@ TEST_CASE("diff: itself 0, its successor 1 with the changed groups, a non-checkp
   CHECK(bad.exit_code == 2);
   CHECK_THAT(bad.output, Catch::Matchers::Contains("tiny.ini"));
 }
+
+TEST_CASE("diff sees a changed super-quadric gap, and only that", "[run][diff][superquadric]") {
+  const std::string a = scratch("g0.h5"), b = scratch("g0-gap.h5");
+  REQUIRE(run_cli("init " + tiny() + " -o " + a + " --set particles.shape=superquadric --quiet").exit_code == 0);
+  State s = read_checkpoint(a);
+  std::size_t k = 0;
+  while (k < s.pair_history.gap_m.size() && !(s.pair_history.gap_m[k] > 0.0)) ++k;
+  REQUIRE(k < s.pair_history.gap_m.size());  // init leaves separated near pairs with gaps
+  const double before = s.pair_history.gap_m[k];
+  s.pair_history.gap_m[k] *= 0.5;
+  write_checkpoint(b, s, true);
+  const Run j = run_cli("diff " + a + " " + b + " --json");
+  INFO(j.output);
+  CHECK(j.exit_code == 1);
+  CHECK_THAT(j.output, Catch::Matchers::Contains("\"max_dgap_m\": "));
+  const auto at = j.output.find("\"max_dgap_m\": ");
+  REQUIRE(at != std::string::npos);
+  CHECK(std::abs(std::stod(j.output.substr(at + 14)) - 0.5 * before) <= 1e-6 * before);
+  CHECK_THAT(j.output, Catch::Matchers::Contains("\"max_dxi_m\": 0,") && Catch::Matchers::Contains("\"max_dwarm_start\": 0,"));
+}

@@ -68,6 +68,7 @@ struct Report {
   std::size_t pairs_a = 0, pairs_b = 0, pairs_common = 0, walls_a = 0, walls_b = 0;
   double dxi = 0;
   double dwarm = 0;  // super-quadric pairs: largest warm-start difference
+  double dgap = 0;   // super-quadric pairs: largest certified-gap difference (m)
   bool same_triangles = false;
   double tally_max = 0, tally_mean = 0, tally_corr = NAN, tally_max_a = 0;
   double volume_a = 0, volume_b = 0, hausdorff = NAN, max_vertex_move = NAN;
@@ -130,6 +131,12 @@ Report compare(const State& a, const State& b) {
       r.dxi = std::max(r.dxi, (a.pair_history.xi_m[i] - b.pair_history.xi_m[j]).norm());
       if (i < a.pair_history.warm_start.size() && j < b.pair_history.warm_start.size())
         r.dwarm = std::max(r.dwarm, (a.pair_history.warm_start[i] - b.pair_history.warm_start[j]).norm());
+      {
+        // An absent gap (older file) is zero.
+        const auto& ga = a.pair_history.gap_m;
+        const auto& gb = b.pair_history.gap_m;
+        r.dgap = std::max(r.dgap, std::abs((i < ga.size() ? ga[i] : 0.0) - (j < gb.size() ? gb[j] : 0.0)));
+      }
       ++i;
       ++j;
     }
@@ -211,7 +218,7 @@ int cmd_diff(const std::vector<std::string>& args) {
     if (r.step_a != r.step_b || r.progress_a != r.progress_b || a.clock.time_s != b.clock.time_s) groups.push_back("run");
     if (!r.same_particles || (exact ? (r.dx > 0 || r.dv > 0 || r.dw > 0 || r.dq > 0) : (r.dx > tol || r.dv > tol || r.dw > tol || r.dq > tol)))
       groups.push_back("particles");
-    if (r.pairs_a != r.pairs_b || r.pairs_common != r.pairs_a || r.walls_a != r.walls_b || (exact ? r.dxi > 0 || r.dwarm > 0 : r.dxi > tol))
+    if (r.pairs_a != r.pairs_b || r.pairs_common != r.pairs_a || r.walls_a != r.walls_b || (exact ? r.dxi > 0 || r.dwarm > 0 || r.dgap > 0 : r.dxi > tol))
       groups.push_back("contacts");
     if (!r.same_triangles || (exact ? r.tally_max > 0 : r.tally_max > tol)) groups.push_back("tally");
     if (!r.same_triangles || !(exact ? r.max_vertex_move == 0.0 : r.max_vertex_move <= tol)) groups.push_back("blade");
@@ -235,7 +242,8 @@ int cmd_diff(const std::vector<std::string>& args) {
         << (r.same_particles ? "true" : "false") << ", \"max_dx_m\": " << num(r.dx) << ", \"max_dv_m_s\": " << num(r.dv)
         << ", \"max_domega_rad_s\": " << num(r.dw) << ", \"max_dorientation_rad\": " << num(r.dq) << "},\n";
       o << "  \"contacts\": {\"pairs\": [" << r.pairs_a << ", " << r.pairs_b << "], \"pairs_in_both\": " << r.pairs_common
-        << ", \"walls\": [" << r.walls_a << ", " << r.walls_b << "], \"max_dxi_m\": " << num(r.dxi) << ", \"max_dwarm_start\": " << num(r.dwarm) << "},\n";
+        << ", \"walls\": [" << r.walls_a << ", " << r.walls_b << "], \"max_dxi_m\": " << num(r.dxi) << ", \"max_dwarm_start\": " << num(r.dwarm)
+        << ", \"max_dgap_m\": " << num(r.dgap) << "},\n";
       o << "  \"tally\": {\"same_triangles\": " << (r.same_triangles ? "true" : "false") << ", \"max_abs_diff_J\": "
         << num(r.tally_max) << ", \"mean_abs_diff_J\": " << num(r.tally_mean) << ", \"correlation\": " << num(r.tally_corr)
         << "},\n";
