@@ -103,8 +103,6 @@ void build_pair_incidence(const PairList& pairs, std::size_t n_particles, PairIn
     ++out.start[pairs.j[k] + 1];
   }
   for (std::size_t p = 0; p < n_particles; ++p) out.start[p + 1] += out.start[p];
-  out.pair.resize(2 * pairs.size());
-  out.first.resize(2 * pairs.size());
   out.slot_i.resize(pairs.size());
   out.slot_j.resize(pairs.size());
   std::vector<std::int32_t> fill(out.start.begin(), out.start.end() - 1);
@@ -112,12 +110,8 @@ void build_pair_incidence(const PairList& pairs, std::size_t n_particles, PairIn
   // increasing index (partners below p come from earlier pairs (a, p), a < p).
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const std::int32_t a = pairs.i[k], b = pairs.j[k];
-    out.slot_i[k] = fill[a];
-    out.pair[fill[a]] = static_cast<std::int32_t>(k);
-    out.first[fill[a]++] = 1;
-    out.slot_j[k] = fill[b];
-    out.pair[fill[b]] = static_cast<std::int32_t>(k);
-    out.first[fill[b]++] = 0;
+    out.slot_i[k] = fill[a]++;
+    out.slot_j[k] = fill[b]++;
   }
 }
 

@@ -90,11 +90,12 @@ void Engine::rebuild_neighbours() {
   std::vector<Vec3>& old_xi = spare_xi_;
   std::vector<std::uint8_t>& old_active = spare_active_;
   std::vector<Vec3>& old_warm = spare_warm_;
+  std::vector<double>& old_gap = spare_gap_;
   std::swap(old, pairs_);
   std::swap(old_xi, pair_xi_);
   std::swap(old_active, pair_active_);
   std::swap(old_warm, pair_warm_);
-  std::swap(spare_gap_, pair_gap_);
+  std::swap(old_gap, pair_gap_);
   build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_);
   const std::size_t m = pairs_.size();
   pair_xi_.assign(m, Vec3::Zero());
@@ -110,7 +111,7 @@ void Engine::rebuild_neighbours() {
     if (o < old.size() && old.i[o] == pairs_.i[k] && old.j[o] == pairs_.j[k]) {
       pair_xi_[k] = old_xi[o];
       pair_warm_[k] = old_warm[o];
-      pair_gap_[k] = spare_gap_[o];
+      pair_gap_[k] = old_gap[o];
       pair_active_[k] = old_active[o];
       ++o;
     }

@@ -20,14 +20,11 @@ struct PairList {
 void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& radius_m, double margin_m,
                      PairList& out);
 
-// Per-particle view of a pair list: for particle p, entries [start[p], start[p+1]) of `pair`
-// give the pairs it belongs to, in increasing partner index. `first[e]` is 1 when p is the
-// pair's i, 0 when it is the j.
+// Per-particle view of a pair list: particle p owns entries [start[p], start[p+1]), one per
+// pair it belongs to, in increasing partner index; pair k is entry slot_i[k] of its particle i
+// and entry slot_j[k] of its particle j.
 struct PairIncidence {
-  std::vector<std::int32_t> start, pair;
-  std::vector<std::uint8_t> first;
-  // Where pair k sits in the lists of its particles i and j: entries slot_i[k] and slot_j[k].
-  std::vector<std::int32_t> slot_i, slot_j;
+  std::vector<std::int32_t> start, slot_i, slot_j;
 };
 void build_pair_incidence(const PairList& pairs, std::size_t n_particles, PairIncidence& out);
 

@@ -32,12 +32,10 @@ struct BladeHit {           // one blade contact of one step, for the serial tal
 
 // The blade's rotation in one time step, computed once per step rather than per particle.
 struct BladePose {
-  double angle_rad = 0.0;
-  double cos = 1.0, sin = 0.0;
+  double cos = 1.0, sin = 0.0;       // of the blade angle
   Quat to_blade = Quat::Identity();  // bowl frame -> blade frame, Rz(-angle)
   static BladePose at(double angle_rad) {
-    return BladePose{angle_rad, std::cos(angle_rad), std::sin(angle_rad),
-                     Quat(Eigen::AngleAxisd(-angle_rad, Vec3::UnitZ()))};
+    return BladePose{std::cos(angle_rad), std::sin(angle_rad), Quat(Eigen::AngleAxisd(-angle_rad, Vec3::UnitZ()))};
   }
 };
 
