@@ -67,4 +67,9 @@ if(WEARSTEP_BUILD_TESTS)
   add_test(NAME plots COMMAND bash ${PROJECT_SOURCE_DIR}/tests/test_plots.sh $<TARGET_FILE:wearstep>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(plots PROPERTIES RUN_SERIAL TRUE ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  # The speed-accuracy study tool (tools/study.py) on the tiny plan: binning, errors, chart.
+  add_test(NAME study COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/study.py selftest --threads 2
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(study PROPERTIES RUN_SERIAL TRUE
+                       ENVIRONMENT "OMP_WAIT_POLICY=passive;WEARSTEP_BIN=$<TARGET_FILE:wearstep>")
 endif()

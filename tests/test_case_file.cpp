@@ -311,8 +311,8 @@ TEST_CASE("schema help has one line per key", "[case]") {
   CHECK_THAT(help, Contains("one of: sphere"));
   CHECK_THAT(help, Contains("wear.driver"));
   CHECK_THAT(help, Contains("superquadric.max_failure_rate"));
-  // A header plus the 45 keys of the schema.
-  CHECK(std::count(help.begin(), help.end(), '\n') == 46);
+  // A header plus the 46 keys of the schema.
+  CHECK(std::count(help.begin(), help.end(), '\n') == 47);
 }
 
 TEST_CASE("an unknown key is refused with file name and suggestion", "[case]") {

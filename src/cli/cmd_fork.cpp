@@ -11,6 +11,7 @@
 #include "wearstep/core/random.hpp"
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
+#include "wearstep/sim/half_bowl.hpp"
 #include "wearstep/sim/time_step.hpp"
 
 namespace po = boost::program_options;
@@ -49,7 +50,12 @@ int cmd_fork(const std::vector<std::string>& args) {
       "window boundary. --seed S perturbs every particle velocity by a reproducible random\n"
       "amount of 1e-6 of the blade tip speed, for ensembles that measure the spread of the\n"
       "prediction. A fork with no change and no seed is the same state bit for bit. The new\n"
-      "file records its parent; `wearstep inspect` prints the chain back to step 0.\n\nOptions");
+      "file records its parent; `wearstep inspect` prints the chain back to step 0.\n\n"
+      "--set bowl.symmetry=half (at a window boundary) turns a full bowl into its half y >= 0\n"
+      "with a periodic seam: the particles of y < 0 go (their mirrors stand for them), as do\n"
+      "the few at the seam whose mirror would overlap a neighbour more than the bed's deepest\n"
+      "overlap; contacts across the seam start without history. A half bowl cannot be forked\n"
+      "back to a full one.\n\nOptions");
   opts.add_options()("help,h", po::bool_switch(&help), "show this help")(
       "output,o", po::value(&out_path), "checkpoint to write")(
       "set", po::value(&sets)->composing(), "change a case key: --set section.key=value (repeatable)")(
@@ -81,6 +87,19 @@ int cmd_fork(const std::vector<std::string>& args) {
     }
     const Case after = parse_case_text(s.case_text, in_path + " (/case)", sets);
     derive_time_step(after);  // refuses an unstable time step now, not at the next step
+    std::string conversion;
+    if (before.bowl.half() && !after.bowl.half())
+      throw Error("--set bowl.symmetry=" + after.bowl.symmetry + ": " + in_path +
+                  " is a half bowl; its other half was never simulated: start a full run with wearstep init");
+    if (!before.bowl.half() && after.bowl.half()) {
+      if (mid_window)
+        throw Error("--set bowl.symmetry=half: the window in progress (" +
+                    std::to_string(100.0 * s.clock.window_steps_done / s.clock.window_steps_total) +
+                    "% done) tallies the whole blade; fork from a checkpoint at the end of a window");
+      const HalfBowlReport r = convert_to_half_bowl(s);
+      conversion = "; half bowl: " + std::to_string(r.kept) + " particles kept, " + std::to_string(r.dropped_other_half) +
+                   " of y < 0 and " + std::to_string(r.dropped_overlap) + " at the seam dropped";
+    }
     if (!sets.empty()) {
       // The wear coefficient lives in the state once set: a new one given here replaces it; a new
       // calibration target is meaningless once alpha is calibrated.
@@ -105,8 +124,9 @@ int cmd_fork(const std::vector<std::string>& args) {
     s.provenance.lineage = lineage;
     if (const auto dir = std::filesystem::path(out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
     write_checkpoint(out_path, s, force);
-    std::printf("wrote %s: fork of %s (%zu change%s%s)\n", out_path.c_str(), in_path.c_str(), sets.size(),
-                sets.size() == 1 ? "" : "s", seed >= 0 ? (", seed " + std::to_string(seed)).c_str() : "");
+    std::printf("wrote %s: fork of %s (%zu change%s%s%s)\n", out_path.c_str(), in_path.c_str(), sets.size(),
+                sets.size() == 1 ? "" : "s", seed >= 0 ? (", seed " + std::to_string(seed)).c_str() : "",
+                conversion.c_str());
     return exit_ok;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wearstep fork: %s\n", e.what());

@@ -77,6 +77,13 @@ void advance_and_write(const Case& c, State& s, const StepRequest& req) {
     std::printf("  deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm; mesh valid, volume %.6g mm^3\n",
                 x.max_vertex_depth_m * 1e3, x.max_vertex_depth_at_m.x() * 1e3, x.max_vertex_depth_at_m.y() * 1e3,
                 x.max_vertex_depth_at_m.z() * 1e3, x.check.volume_m3 * 1e9);
+    const BladeCrossing& b = x.crossing_next;
+    std::printf("  thinnest blade %.4g mm; the fastest particle reaches %.3g mm into it, %.2g of the %.3g mm that "
+                "would take it through\n",
+                b.thickness_m * 1e3, b.reach_m * 1e3, b.reach_m / b.limit_m, b.limit_m * 1e3);
+    if (b.reach_m > b.limit_m)
+      std::fprintf(stderr, "wearstep: warning: the blade is now thin enough for a fast particle to pass through it: "
+                           "the next step will refuse to start (stiffer springs or a smaller time step)\n");
   }
 }
 

@@ -8,11 +8,13 @@
 namespace wearstep {
 
 void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& radius_m, double margin_m,
-                     PairList& out) {
+                     PairList& out, bool half_bowl) {
   const std::size_t n = x_m.size();
   out.i.clear();
   out.j.clear();
-  if (n < 2) return;
+  out.image.clear();
+  if (n < 2 && !half_bowl) return;
+  if (n == 0) return;
   Vec3 lo = x_m[0], hi = x_m[0];
   double r_max = 0.0;
   for (std::size_t p = 0; p < n; ++p) {
@@ -23,41 +25,64 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
   }
   // Cells at least as wide as the largest interaction range: neighbours lie in the 27 cells around.
   const double cell = std::max(2.0 * r_max + margin_m, 1e-12);
+  // Half bowl: the images of the particles near the seam join the grid as ghosts n, n + 1, ...
+  // (ghost_of names the particle). A pair with an image needs both near the seam, so the ghosts
+  // of particles further than the largest reach from it are never needed.
+  std::vector<Vec3> ghost_x;
+  std::vector<std::int32_t> ghost_of;
+  if (half_bowl) {
+    // Particles not yet turned back into y >= 0 (a placement's jitter) widen the band.
+    const double band = cell + std::max(0.0, -lo.y());
+    for (std::size_t p = 0; p < n; ++p) {
+      if (x_m[p].y() < band) {
+        ghost_x.push_back(half_turn(x_m[p]));
+        ghost_of.push_back(static_cast<std::int32_t>(p));
+      }
+    }
+    for (const Vec3& g : ghost_x) {
+      lo = lo.cwiseMin(g);
+      hi = hi.cwiseMax(g);
+    }
+  }
+  const std::size_t n_all = n + ghost_x.size();
+  auto point = [&](std::size_t e) -> const Vec3& { return e < n ? x_m[e] : ghost_x[e - n]; };
   long dims[3];
   for (int a = 0; a < 3; ++a) {
     dims[a] = std::max<long>(1, static_cast<long>(std::floor((hi[a] - lo[a]) / cell)) + 1);
   }
   // Keep the grid bounded for very sparse systems: coarser cells are still correct.
   double cell_eff = cell;
-  while (static_cast<double>(dims[0]) * dims[1] * dims[2] > 8.0 * static_cast<double>(n) + 64.0) {
+  while (static_cast<double>(dims[0]) * dims[1] * dims[2] > 8.0 * static_cast<double>(n_all) + 64.0) {
     cell_eff *= 1.5;
     for (int a = 0; a < 3; ++a) dims[a] = std::max<long>(1, static_cast<long>(std::floor((hi[a] - lo[a]) / cell_eff)) + 1);
   }
   const long n_cells = dims[0] * dims[1] * dims[2];
   std::vector<std::int32_t>& cell_of = out.cell_of;
   std::vector<std::int32_t>& cell_start = out.cell_start;
-  cell_of.resize(n);
+  cell_of.resize(n_all);
   cell_start.assign(n_cells + 1, 0);
   auto coord = [&](const Vec3& x, int a) {
     return std::min<long>(dims[a] - 1, static_cast<long>((x[a] - lo[a]) / cell_eff));
   };
-  for (std::size_t p = 0; p < n; ++p) {
-    const long c = (coord(x_m[p], 2) * dims[1] + coord(x_m[p], 1)) * dims[0] + coord(x_m[p], 0);
+  for (std::size_t p = 0; p < n_all; ++p) {
+    const Vec3& xp = point(p);
+    const long c = (coord(xp, 2) * dims[1] + coord(xp, 1)) * dims[0] + coord(xp, 0);
     cell_of[p] = static_cast<std::int32_t>(c);
     ++cell_start[c + 1];
   }
   for (long c = 0; c < n_cells; ++c) cell_start[c + 1] += cell_start[c];
   std::vector<std::int32_t>& cell_particles = out.cell_particles;
-  cell_particles.resize(n);
+  cell_particles.resize(n_all);
   // Fill from the back of each cell (cell_start[c + 1] counts down to cell_start[c]), walking
   // particles backwards so each cell still lists its particles in increasing index.
   {
     std::vector<std::int32_t>& fill = out.count;
     fill.assign(cell_start.begin() + 1, cell_start.end());
-    for (std::size_t p = n; p-- > 0;) cell_particles[--fill[cell_of[p]]] = static_cast<std::int32_t>(p);
+    for (std::size_t p = n_all; p-- > 0;) cell_particles[--fill[cell_of[p]]] = static_cast<std::int32_t>(p);
   }
 
   // Two passes over particles (count, then fill) so the parallel build writes disjoint slices.
+  // emit(key): key = 2 q + image, so that sorting the keys sorts by (partner, image).
   std::vector<std::int32_t>& count = out.count;
   count.assign(n + 1, 0);
   auto visit = [&](std::size_t p, auto&& emit) {
@@ -68,10 +93,14 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
         for (long x = std::max(0L, cx - 1); x <= std::min(dims[0] - 1, cx + 1); ++x) {
           const long c = (z * dims[1] + y) * dims[0] + x;
           for (std::int32_t e = cell_start[c]; e < cell_start[c + 1]; ++e) {
-            const std::int32_t q = cell_particles[e];
-            if (q <= static_cast<std::int32_t>(p)) continue;
+            const std::int32_t idx = cell_particles[e];
+            const bool ghost = static_cast<std::size_t>(idx) >= n;
+            const std::int32_t q = ghost ? ghost_of[static_cast<std::size_t>(idx) - n] : idx;
+            // Real partners above p; images of any partner from p up (p with its own image too).
+            if (ghost ? q < static_cast<std::int32_t>(p) : q <= static_cast<std::int32_t>(p)) continue;
             const double reach = radius_m[p] + radius_m[q] + margin_m;
-            if ((x_m[q] - xp).squaredNorm() < reach * reach) emit(q);
+            if ((point(static_cast<std::size_t>(idx)) - xp).squaredNorm() < reach * reach)
+              emit(2 * q + (ghost ? 1 : 0));
           }
         }
   };
@@ -82,17 +111,23 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
     count[p + 1] = k;
   }
   for (std::size_t p = 0; p < n; ++p) count[p + 1] += count[p];
+  if (n >= (std::size_t{1} << 30)) throw Error("build_pair_list: too many particles");
   out.i.resize(count[n]);
   out.j.resize(count[n]);
+  out.image.resize(count[n]);
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::size_t p = 0; p < n; ++p) {
     std::int32_t k = count[p];
-    visit(p, [&](std::int32_t q) {
+    visit(p, [&](std::int32_t key) {
       out.i[k] = static_cast<std::int32_t>(p);
-      out.j[k] = q;
+      out.j[k] = key;
       ++k;
     });
     std::sort(out.j.begin() + count[p], out.j.begin() + count[p + 1]);
+    for (std::int32_t e = count[p]; e < count[p + 1]; ++e) {
+      out.image[e] = static_cast<std::uint8_t>(out.j[e] & 1);
+      out.j[e] >>= 1;
+    }
   }
 }
 

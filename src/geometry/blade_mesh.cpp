@@ -88,11 +88,19 @@ TriangleMesh build_blade_mesh(double length_m, double thickness_m, double height
             return vertex(ijk);
           };
           const std::int32_t p00 = corner(0, 0), p10 = corner(1, 0), p11 = corner(1, 1), p01 = corner(0, 1);
-          // One diagonal direction everywhere (p00-p11): interior vertices have valence 6.
+          // One diagonal direction on a face (p00-p11 or p10-p01): interior vertices have
+          // valence 6. The half turn about z (x, y -> -x, -y) maps the blade onto itself; it maps
+          // the +x face onto the -x face and +y onto -y with the lattice's u or w reversed, so
+          // those faces' -e_d sides take the other diagonal and the mesh maps onto itself too
+          // (the half bowl, bowl.symmetry = half, pairs each triangle with its image).
           // (p00, p10, p11) is counter-clockwise seen from +e_d; reverse it on the -e_d side.
+          const bool other_diagonal = side == 0 && d != 2;
           if (side == 1) {
             triangle(p00, p10, p11);
             triangle(p00, p11, p01);
+          } else if (other_diagonal) {
+            triangle(p00, p01, p10);
+            triangle(p10, p01, p11);
           } else {
             triangle(p00, p11, p10);
             triangle(p00, p01, p11);

@@ -73,6 +73,11 @@ constexpr KeySpec kSchema[] = {
 
     {.key = "bowl.diameter_m", .field = [](Case& c) -> auto& { return c.bowl.diameter_m; },
      .unit = "m", .required = true, .range = above(0), .description = "inner bowl diameter"},
+    {.key = "bowl.symmetry", .field = [](Case& c) -> auto& { return c.bowl.symmetry; },
+     .unit = "-", .allowed = "full|half",
+     .refusal = "the bowl is simulated whole (full) or as the half y >= 0 with a periodic seam (half)",
+     .description = "full, or half: the half bowl y >= 0 with a periodic seam at 0 and 180 degrees (the "
+                    "two-armed blade's symmetry), half the particles; torque and wear count both halves"},
 
     {.key = "blade.height_m", .field = [](Case& c) -> auto& { return c.blade.height_m; },
      .unit = "m", .required = true, .range = above(0),
@@ -472,6 +477,14 @@ void check_consistency(const Case& c, const std::string& where) {
   ordered(p.blockiness_min, p.blockiness_max, "particles.blockiness_min", "particles.blockiness_max");
   ordered(p.aspect_b_min, p.aspect_b_max, "particles.aspect_b_min", "particles.aspect_b_max");
   ordered(p.aspect_c_min, p.aspect_c_max, "particles.aspect_c_min", "particles.aspect_c_max");
+  if (c.bowl.half() && p.superquadric()) {
+    refuse(where + ": bowl.symmetry = half is implemented for spheres only (particles.shape = superquadric): "
+           "use bowl.symmetry = full");
+  }
+  if (c.bowl.half() && p.count < 2) {
+    refuse(where + ": bowl.symmetry = half simulates half of particles.count = " + std::to_string(p.count) +
+           ": at least 2 are needed");
+  }
   if (c.time.proxy_settle_s > c.time.settle_s) {
     refuse(where + ": time.proxy_settle_s = " + f(c.time.proxy_settle_s) + " s is longer than time.settle_s = " +
            f(c.time.settle_s) + " s: the bounding-sphere settle is the first part of the settle; allowed: "

@@ -19,6 +19,7 @@
 #include <optional>
 #include <stdexcept>
 #include <system_error>
+#include <tuple>
 #include <utility>
 
 #include "wearstep/core/error.hpp"
@@ -177,6 +178,7 @@ void walk_trajectory(S& s, V& v) {
   v.vecs("/contacts/pair/xi_m", pair.xi_m, "pairs");
   v.vecs("/contacts/pair/warm_start", pair.warm_start, "pairs");
   v.optional_array("/contacts/pair/gap_m", pair.gap_m, "pairs", 3);
+  v.optional_array("/contacts/pair/image", pair.image, "pairs", 4);
 
   auto& wall = s.wall_history;
   v.group("/contacts/wall");
@@ -374,11 +376,15 @@ std::optional<std::string> find_inconsistency(const State& s) {
     if (!known(a) || !known(b))
       return "/contacts/pair" + row(k) + " names particle " + std::to_string(known(a) ? b : a) +
              ", which does not exist";
-    if (a >= b)
-      return "/contacts/pair" + row(k) + " has id_a >= id_b (" + std::to_string(a) + ", " + std::to_string(b) + ")";
+    const std::int32_t img = k < ph.image.size() ? ph.image[k] : 0;
+    if (img != 0 && img != 1) return "/contacts/pair/image" + row(k) + " is " + std::to_string(img) + ", not 0 or 1";
+    if (img == 0 ? a >= b : a > b)
+      return "/contacts/pair" + row(k) + " has id_a " + (img == 0 ? ">=" : ">") + " id_b (" + std::to_string(a) +
+             ", " + std::to_string(b) + ")";
     // The engine merges the history with its sorted neighbour list, so order is part of the data.
-    if (k > 0 && std::pair(ph.id_a[k - 1], ph.id_b[k - 1]) >= std::pair(a, b))
-      return "/contacts/pair is not strictly sorted by (id_a, id_b) at" + row(k);
+    if (k > 0 && std::tuple(ph.id_a[k - 1], ph.id_b[k - 1], k - 1 < ph.image.size() ? ph.image[k - 1] : 0) >=
+                     std::tuple(a, b, img))
+      return "/contacts/pair is not strictly sorted by (id_a, id_b, image) at" + row(k);
   }
 
   const WallHistory& wh = s.wall_history;

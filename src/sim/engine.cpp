@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <tuple>
 
 #include "wearstep/core/error.hpp"
 #include "wearstep/physics/contact_law.hpp"
@@ -45,17 +46,26 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     }
     thread_counters_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
   }
+  if (scene.half_bowl) {
+    if (sq_) throw Error("the half bowl (bowl.symmetry = half) is implemented for spheres only");
+    if (scene.has_blade && scene.image_triangle.size() != static_cast<std::size_t>(s_.blade.F.rows()))
+      throw Error("half bowl: the scene has no triangle pairing for the blade");
+    wrapped_.assign(n_, 0);
+  }
 
   rebuild_neighbours();
-  // Pair histories: both lists are sorted by (a, b); walk them together.
+  // Pair histories: both lists are sorted by (a, b, image); walk them together.
   const auto& H = s_.pair_history;
   std::size_t k = 0;
   for (std::size_t h = 0; h < H.size(); ++h) {
     const auto a = static_cast<std::int32_t>(H.id_a[h]), b = static_cast<std::int32_t>(H.id_b[h]);
-    while (k < pairs_.size() && (pairs_.i[k] < a || (pairs_.i[k] == a && pairs_.j[k] < b))) ++k;
-    if (k == pairs_.size() || pairs_.i[k] != a || pairs_.j[k] != b) {
+    const int img = h < H.image.size() ? H.image[h] : 0;
+    if (img != 0 && !scene.half_bowl)
+      throw Error("the checkpoint has a contact across the half bowl's seam, but bowl.symmetry is full");
+    while (k < pairs_.size() && std::tuple(pairs_.i[k], pairs_.j[k], int{pairs_.image[k]}) < std::tuple(a, b, img)) ++k;
+    if (k == pairs_.size() || pairs_.i[k] != a || pairs_.j[k] != b || pairs_.image[k] != img) {
       throw Error("contact history of particles " + std::to_string(a) + " and " + std::to_string(b) +
-                  " does not match particles in range: the checkpoint is inconsistent");
+                  (img ? " (image)" : "") + " does not match particles in range: the checkpoint is inconsistent");
     }
     pair_xi_[k] = H.xi_m[h];
     if (h < H.warm_start.size()) pair_warm_[k] = H.warm_start[h];
@@ -96,19 +106,20 @@ void Engine::rebuild_neighbours() {
   std::swap(old_active, pair_active_);
   std::swap(old_warm, pair_warm_);
   std::swap(old_gap, pair_gap_);
-  build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_);
+  build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_, scene_.half_bowl);
   const std::size_t m = pairs_.size();
   pair_xi_.assign(m, Vec3::Zero());
   pair_warm_.assign(m, Vec3::Zero());
   pair_gap_.assign(m, 0.0);
   pair_active_.assign(m, 0);
   std::size_t o = 0;
+  const auto key = [](const PairList& l, std::size_t e) { return std::tuple(l.i[e], l.j[e], l.image[e]); };
   for (std::size_t k = 0; k < m && o < old.size(); ++k) {
-    while (o < old.size() && (old.i[o] < pairs_.i[k] || (old.i[o] == pairs_.i[k] && old.j[o] < pairs_.j[k]))) {
+    while (o < old.size() && key(old, o) < key(pairs_, k)) {
       if (old_active[o]) throw Error("a touching particle pair left the neighbour list: skin too small or time step too large");
       ++o;
     }
-    if (o < old.size() && old.i[o] == pairs_.i[k] && old.j[o] == pairs_.j[k]) {
+    if (o < old.size() && key(old, o) == key(pairs_, k)) {
       pair_xi_[k] = old_xi[o];
       pair_warm_[k] = old_warm[o];
       pair_gap_[k] = old_gap[o];
@@ -125,6 +136,16 @@ void Engine::rebuild_neighbours() {
 }
 
 void Engine::compute_pair_forces() {
+  if (scene_.half_bowl)
+    compute_pair_forces_impl<true>();
+  else
+    compute_pair_forces_impl<false>();
+}
+
+// Seam: the half bowl's image pairs exist (a separate instance, so the full bowl's loop carries
+// no test of the image flag).
+template <bool Seam>
+void Engine::compute_pair_forces_impl() {
   const auto& P = s_.particles;
   const std::size_t m = pairs_.size();
   std::int64_t touching = 0;
@@ -132,7 +153,12 @@ void Engine::compute_pair_forces() {
 #pragma omp parallel for schedule(static) reduction(+ : touching) reduction(max : max_overlap)
   for (std::size_t k = 0; k < m; ++k) {
     const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
-    const Vec3 d = P.x_m[a] - P.x_m[b];
+    const bool image = Seam && pairs_.image[k] != 0;
+    Vec3 d;
+    if constexpr (Seam)
+      d = P.x_m[a] - (image ? half_turn(P.x_m[b]) : P.x_m[b]);
+    else
+      d = P.x_m[a] - P.x_m[b];
     const double r_sum = P.radius_m[a] + P.radius_m[b];
     const double dist2 = d.squaredNorm();
     if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
@@ -146,10 +172,90 @@ void Engine::compute_pair_forces() {
     max_overlap = std::max(max_overlap, overlap);
     // The sphere's contact point sits in the middle of the overlap.
     const Vec3 arm_a = -(P.radius_m[a] - 0.5 * overlap) * n, arm_b = (P.radius_m[b] - 0.5 * overlap) * n;
+    if constexpr (Seam) {
+      if (image) {
+        apply_image_pair_law(k, a, b, overlap, n, arm_a, arm_b, P.omega_rad_s[a], half_turn(P.omega_rad_s[b]));
+        continue;
+      }
+    }
     apply_pair_law(k, a, b, overlap, n, arm_a, arm_b, P.omega_rad_s[a], P.omega_rad_s[b]);
   }
   counters_.pair_contacts += touching;
   counters_.max_overlap_particle_m = max_overlap;
+}
+
+void Engine::apply_image_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
+                                  const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
+  const auto& P = s_.particles;
+  ContactInput in;
+  in.overlap_m = overlap_m;
+  in.normal = n;
+  in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) -
+                 point_velocity(arm_b, half_turn(v_pred_[b]), half_turn(w_pred_[b]));
+  in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_a) - point_velocity(arm_b, half_turn(P.v_m_s[b]), w_half_b);
+  in.xi_m = pair_xi_[k];
+  in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
+  const ContactOutput out = linear_spring_dashpot(scene_.particle_law, in, scene_.dt_s);
+  pair_xi_[k] = out.xi_m;
+  pair_active_[k] = 1;
+  const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
+  contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
+  contribution_on_[ei] = 1;
+  if (a == b) {
+    // The image is this particle's mirror: the full bowl gives the mirror the mirrored force,
+    // which is no second force on a.
+    contribution_on_[ej] = 0;
+    return;
+  }
+  const Vec3 reaction = -out.force_N;
+  contribution_[ej] = Contribution{half_turn(reaction), half_turn(arm_b.cross(reaction))};
+  contribution_on_[ej] = 1;
+}
+
+void Engine::wrap_across_seam() {
+  auto& P = s_.particles;
+  std::fill(wrapped_.begin(), wrapped_.end(), std::uint8_t{0});
+  const int cur = cur_;
+  for (std::size_t p = 0; p < n_; ++p) {
+    if (!(P.x_m[p].y() < 0.0)) continue;
+    wrapped_[p] = 1;
+    for (Vec3* v : {&P.x_m[p], &P.v_m_s[p], &P.omega_rad_s[p], &P.force_N[p], &P.torque_N_m[p], &v_pred_[p],
+                    &w_pred_[p], &x_at_build_[p], &xi_floor_[p], &xi_cyl_[p]})
+      *v = half_turn(*v);
+    // Blade springs: the mirrored particle touches the mirrored triangle (blade frame).
+    for (int c = 0; c < slot_count_[cur][p]; ++c) {
+      BladeSlot& sl = slot_[cur][p * max_blade_contacts_per_particle + c];
+      sl.triangle = scene_.image_triangle[static_cast<std::size_t>(sl.triangle)];
+      sl.normal_b = half_turn(sl.normal_b);
+      sl.xi_b_m = half_turn(sl.xi_b_m);
+    }
+  }
+  // Pairs: a spring lives at particle a (it turns with a); the image flag flips when one of the
+  // two crossed. Where a pair has both entries (with b, and with b's image), the two swap their
+  // data instead, so the list stays sorted by (a, b, image) exactly as a fresh build sorts it.
+  const std::size_t m = pairs_.size();
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
+    const bool wa = wrapped_[a] != 0, wb = wrapped_[b] != 0;
+    if (!wa && !wb) continue;
+    if (wa) pair_xi_[k] = half_turn(pair_xi_[k]);
+    // Contributions are recomputed this step for touching pairs; none may linger.
+    contribution_on_[incidence_.slot_i[k]] = 0;
+    contribution_on_[incidence_.slot_j[k]] = 0;
+    if (wa == wb) continue;
+    if (k + 1 < m && pairs_.i[k + 1] == a && pairs_.j[k + 1] == b) {
+      if (wa) pair_xi_[k + 1] = half_turn(pair_xi_[k + 1]);
+      contribution_on_[incidence_.slot_i[k + 1]] = 0;
+      contribution_on_[incidence_.slot_j[k + 1]] = 0;
+      std::swap(pair_xi_[k], pair_xi_[k + 1]);
+      std::swap(pair_active_[k], pair_active_[k + 1]);
+      std::swap(pair_warm_[k], pair_warm_[k + 1]);
+      std::swap(pair_gap_[k], pair_gap_[k + 1]);
+      ++k;
+    } else {
+      pairs_.image[k] ^= 1;
+    }
+  }
 }
 
 void Engine::compute_particle_forces(double angle_rad) {
@@ -264,23 +370,29 @@ void Engine::reduce_blade_tally() {
   Tally& T = s_.tally;
   const double dt = scene_.dt_s;
   double torque = 0.0;
+  const auto add = [&](std::int32_t tri, const BladeHit& h) {
+    T.shear_energy_J[tri] += h.shear_J;
+    T.shear_block_J[tri] += h.shear_J;
+    T.slip_energy_J[tri] += h.slip_J;
+    T.normal_impulse_N_s[tri] += h.normal_impulse_N_s;
+    T.sliding_distance_m[tri] += h.sliding_m;
+    T.contact_time_s[tri] += dt;
+    T.contact_steps[tri] += 1;
+    T.contacts_started[tri] += h.started ? 1 : 0;
+  };
   for (std::size_t p = 0; p < n_; ++p) {
     const int cnt = slot_count_[cur_][p];
     for (int c = 0; c < cnt; ++c) {
       const BladeHit& h = hits_[p * max_blade_contacts_per_particle + c];
-      T.shear_energy_J[h.triangle] += h.shear_J;
-      T.shear_block_J[h.triangle] += h.shear_J;
-      T.slip_energy_J[h.triangle] += h.slip_J;
-      T.normal_impulse_N_s[h.triangle] += h.normal_impulse_N_s;
-      T.sliding_distance_m[h.triangle] += h.sliding_m;
-      T.contact_time_s[h.triangle] += dt;
-      T.contact_steps[h.triangle] += 1;
-      T.contacts_started[h.triangle] += h.started ? 1 : 0;
+      add(h.triangle, h);
+      // Half bowl: the unsimulated half's mirror contact, on the mirrored triangle.
+      if (scene_.half_bowl) add(scene_.image_triangle[static_cast<std::size_t>(h.triangle)], h);
       torque += h.torque_z_N_m;
       counters_.max_overlap_blade_m = std::max(counters_.max_overlap_blade_m, h.overlap_m);
     }
   }
-  blade_torque_N_m_ = torque;
+  // Half bowl: the mirror half turns the blade with the same torque.
+  blade_torque_N_m_ = scene_.half_bowl ? 2.0 * torque : torque;
 }
 
 void Engine::step(double blade_angle_after_rad) {
@@ -291,8 +403,9 @@ void Engine::step(double blade_angle_after_rad) {
   auto& P = s_.particles;
   const double dt = scene_.dt_s, half = 0.5 * dt;
   double max_disp2 = 0.0;
+  int crossed = 0;
   // Half kick, drift, and the predicted end-of-step velocities for the dashpots (second order).
-#pragma omp parallel for schedule(static) reduction(max : max_disp2)
+#pragma omp parallel for schedule(static) reduction(max : max_disp2, crossed)
   for (std::size_t p = 0; p < n_; ++p) {
     const Vec3 a = P.force_N[p] / P.mass_kg[p];
     const Vec3 alpha = P.torque_N_m[p] / P.inertia_kg_m2[p].x();
@@ -302,7 +415,9 @@ void Engine::step(double blade_angle_after_rad) {
     v_pred_[p] = P.v_m_s[p] + half * a;
     w_pred_[p] = P.omega_rad_s[p] + half * alpha;
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
+    crossed = std::max(crossed, static_cast<int>(P.x_m[p].y() < 0.0));
   }
+  if (crossed && scene_.half_bowl) wrap_across_seam();
   s_.blade.angle_rad = blade_angle_after_rad;
   if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
   compute_pair_forces();
@@ -347,6 +462,7 @@ void Engine::store_histories() const {
     H.xi_m.push_back(pair_xi_[k]);
     H.warm_start.push_back(pair_warm_[k]);
     H.gap_m.push_back(pair_gap_[k]);
+    H.image.push_back(pairs_.image[k]);
   }
   WallHistory& W = s_.wall_history;
   W = WallHistory{};

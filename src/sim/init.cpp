@@ -35,7 +35,8 @@ std::uint64_t morton3(std::uint64_t x, std::uint64_t y, std::uint64_t z) {
 
 void place_particles(const Case& c, State& s) {
   SplitMix64 rng{c.init.seed};
-  const auto n = static_cast<std::size_t>(c.particles.count);
+  // A half bowl holds half the particles (the other half are their mirror images).
+  const auto n = static_cast<std::size_t>(c.bowl.half() ? (c.particles.count + 1) / 2 : c.particles.count);
   auto& P = s.particles;
   P.resize(n);
   const ParticleSpec& ps = c.particles;
@@ -81,6 +82,9 @@ void place_particles(const Case& c, State& s) {
   for (long iy = -half; iy <= half; ++iy)
     for (long ix = -half; ix <= half; ++ix) {
       const double x = ix * spacing, y = iy * spacing;
+      // Half bowl: the sites of y > 0, and of the x > 0 half of the row y = 0 (the mirrors of the
+      // others; the centre would be its own mirror).
+      if (c.bowl.half() && !(iy > 0 || (iy == 0 && ix > 0))) continue;
       if (std::hypot(x, y) <= reach) layer.emplace_back(x, y, 0.0);
     }
   if (layer.empty()) throw Error(c.source + ": particles (d_max " + std::to_string(d_max) + " m) do not fit in the bowl");

@@ -3,10 +3,57 @@
 #include <algorithm>
 #include <cmath>
 
+#include <map>
+#include <string>
+#include <tuple>
+
+#include "wearstep/core/error.hpp"
 #include "wearstep/io/case.hpp"
 #include "wearstep/state/state.hpp"
 
 namespace wearstep {
+
+std::vector<std::int32_t> half_turn_triangles(const MatrixX3d& V, const MatrixX3i& F, double tolerance_m) {
+  const Eigen::Index t_count = F.rows();
+  std::vector<Vec3> centroid(static_cast<std::size_t>(t_count));
+  // Cells of the tolerance's size: a match lies in the 27 cells around the image's cell.
+  using Key = std::tuple<long, long, long>;
+  std::map<Key, std::vector<std::int32_t>> cells;
+  const auto key = [&](const Vec3& c) {
+    return Key{std::lround(std::floor(c.x() / tolerance_m)), std::lround(std::floor(c.y() / tolerance_m)),
+               std::lround(std::floor(c.z() / tolerance_m))};
+  };
+  for (Eigen::Index t = 0; t < t_count; ++t) {
+    const Vec3 c = (V.row(F(t, 0)) + V.row(F(t, 1)) + V.row(F(t, 2))).transpose() / 3.0;
+    centroid[static_cast<std::size_t>(t)] = c;
+    cells[key(c)].push_back(static_cast<std::int32_t>(t));
+  }
+  std::vector<std::int32_t> image(static_cast<std::size_t>(t_count), -1);
+  for (Eigen::Index t = 0; t < t_count; ++t) {
+    const Vec3 target(-centroid[t].x(), -centroid[t].y(), centroid[t].z());
+    const auto [kx, ky, kz] = key(target);
+    double best = tolerance_m;
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dz = -1; dz <= 1; ++dz) {
+          const auto it = cells.find(Key{kx + dx, ky + dy, kz + dz});
+          if (it == cells.end()) continue;
+          for (std::int32_t u : it->second) {
+            const double d = (centroid[static_cast<std::size_t>(u)] - target).norm();
+            if (d <= best) {
+              best = d;
+              image[static_cast<std::size_t>(t)] = u;
+            }
+          }
+        }
+    if (image[static_cast<std::size_t>(t)] < 0)
+      throw Error("bowl.symmetry = half needs a blade mesh that a half turn about z maps onto itself, but blade "
+                  "triangle " + std::to_string(t) + " has no image within " + std::to_string(tolerance_m * 1e6) +
+                  " um (blade meshes made before checkpoint format 4 split every face along the same diagonal "
+                  "and are not symmetric: start from a new init)");
+  }
+  return image;
+}
 
 Scene make_scene(const Case& c, const State& s, double dt_s) {
   Scene scene;
@@ -31,6 +78,11 @@ Scene make_scene(const Case& c, const State& s, double dt_s) {
   scene.sq_options.max_iterations = static_cast<int>(c.superquadric.max_iterations);
   scene.sq_options.max_fallback_iterations = static_cast<int>(c.superquadric.fallback_max_iterations);
   scene.sq_max_failure_rate = c.superquadric.max_failure_rate;
+  scene.half_bowl = c.bowl.half();
+  // The unworn mesh decides the triangle pairing (wear in a half bowl is symmetric by
+  // construction; the original mesh is symmetric to rounding).
+  if (scene.half_bowl && scene.has_blade)
+    scene.image_triangle = half_turn_triangles(s.blade.V_original_m, s.blade.F, 1e-3 * c.blade.edge_length_m);
   if (scene.has_blade && scene.superquadric)
     scene.blade_adjacency = std::make_shared<MeshAdjacency>(build_mesh_adjacency(s.blade.V_m, s.blade.F));
   return scene;

@@ -615,4 +615,29 @@ double min_triangle_quality(const MatrixX3d& V, const MatrixX3i& F) {
   return q_min;
 }
 
+MeshThickness min_mesh_thickness(const MatrixX3d& X, const MatrixX3i& F) {
+  MeshThickness out;
+  out.thickness_m = infinity;
+  if (X.rows() == 0 || F.rows() == 0) return out;
+  MatrixX3d normal = MatrixX3d::Zero(X.rows(), 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Vec3 a = row(X, F(f, 0)), b = row(X, F(f, 1)), c = row(X, F(f, 2));
+    const Vec3 n2 = (b - a).cross(c - a);  // twice the area times the unit normal
+    for (int k = 0; k < 3; ++k) normal.row(F(f, k)) += n2.transpose();
+  }
+  const TriangleGrid grid = build_triangle_grid(X, F);
+  const double t_min = 1e-6 * grid.cell_m;
+  for (Eigen::Index i = 0; i < X.rows(); ++i) {
+    const Vec3 n = normal.row(i).transpose();
+    if (!(n.norm() > 0.0)) continue;
+    const Vec3 o = row(X, static_cast<std::int32_t>(i));
+    const RayHit hit = cast_ray(grid, X, F, o, -n / n.norm(), static_cast<std::int32_t>(i), t_min);
+    if (hit.tri >= 0 && hit.t < out.thickness_m) {
+      out.thickness_m = hit.t;
+      out.at_m = o;
+    }
+  }
+  return out;
+}
+
 }  // namespace wearstep

@@ -10,6 +10,11 @@ namespace wearstep {
 
 struct BowlSpec {
   double diameter_m = 0.0;  // inner diameter of the cylindrical wall; floor is the plane z = 0
+  // "full", or "half": only the half y >= 0 is simulated, with a periodic seam along y = 0 (the
+  // two-armed blade and the round bowl are unchanged by a half turn about z). particles.count is
+  // the whole bowl's count; the half holds (count + 1) / 2.
+  std::string symmetry = "full";
+  bool half() const { return symmetry == "half"; }
 };
 
 struct BladeSpec {

@@ -48,6 +48,8 @@ class Engine {
  private:
   void rebuild_neighbours();
   void compute_pair_forces();
+  template <bool Seam>
+  void compute_pair_forces_impl();
   void compute_particle_forces(double angle_rad);
   void reduce_blade_tally();
   // Super-quadric path: orientation integration and shape contacts.
@@ -60,6 +62,14 @@ class Engine {
   // torques for the reduction. w_half_*: the half-step angular velocities (spring stretch).
   inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
                              const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
+  // Half bowl: pair k = (a, image of b) touching; n, arm_b and w_half_b are in the image's
+  // frame (b's kinematics turned by the half turn). The force on b is the half turn of the
+  // reaction on its image; a particle touching its own image (a == b) takes the force once.
+  void apply_image_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
+                            const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
+  // Half bowl: particles that left y >= 0 in this drift re-enter by the half turn, with their
+  // velocities, forces, wall and blade springs; their pairs' image flags and springs follow.
+  void wrap_across_seam();
   // Pair k no longer touches: no spring, no force.
   inline void deactivate_pair(std::size_t k);
   // Sum of the pair forces and torques on particle p, in increasing partner index.
@@ -78,6 +88,7 @@ class Engine {
   PairList pairs_;
   PairIncidence incidence_;
   std::vector<Vec3> x_at_build_;
+  std::vector<std::uint8_t> wrapped_;  // half bowl: crossed the seam in this step's drift
   std::vector<Vec3> pair_xi_;
   std::vector<std::uint8_t> pair_active_;
   // Each pair's force and torque on each of its particles, stored in the particles' incidence

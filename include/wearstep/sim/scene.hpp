@@ -1,6 +1,8 @@
 #pragma once
 // What the time loop needs to know about the world, derived once from the case and the state.
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "wearstep/contact/sphere_mesh.hpp"
 #include "wearstep/contact/superquadric_contact.hpp"
@@ -30,6 +32,11 @@ struct Scene {
   ShapeContactOptions sq_options;
   double sq_max_failure_rate = 1e-3;  // failed searches / evaluated above which a step stops
   std::shared_ptr<const MeshAdjacency> blade_adjacency;  // for superquadric_mesh_contacts
+  // Half bowl (bowl.symmetry = half): particles in y >= 0 with a periodic seam along y = 0
+  // (neighbour_list.hpp). image_triangle[t]: the blade triangle a half turn about z takes t to
+  // (the blade is two-armed), so the contacts of the unsimulated half are tallied on it.
+  bool half_bowl = false;
+  std::vector<std::int32_t> image_triangle;
   // A particle faster than this means the integration has gone unstable (a time step above the
   // stability limit makes speeds grow exponentially): the step stops instead of writing it.
   // 0: no check.
@@ -38,5 +45,9 @@ struct Scene {
 
 // The scene of a case: laws from the contact section, the blade from the state's current mesh.
 Scene make_scene(const Case& c, const State& s, double dt_s);
+
+// For each triangle of a mesh (blade frame), the triangle that a half turn about z maps it to,
+// matched by centroid within tolerance_m; throws if the mesh is not symmetric that way.
+std::vector<std::int32_t> half_turn_triangles(const MatrixX3d& V_m, const MatrixX3i& F, double tolerance_m);
 
 }  // namespace wearstep

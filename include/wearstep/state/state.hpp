@@ -43,10 +43,11 @@ inline Quat particle_orientation(const ParticleArrays& p, std::size_t i) {
   return Quat(o[0], o[1], o[2], o[3]);
 }
 
-// Tangential-spring histories of particle-particle contacts, sorted by (id_a, id_b), id_a < id_b.
+// Tangential-spring histories of particle-particle contacts, sorted by (id_a, id_b, image),
+// id_a < id_b, or id_a <= id_b for an image pair.
 struct PairHistory {
   std::vector<std::int64_t> id_a, id_b;
-  std::vector<Vec3> xi_m;              // tangential spring displacement, bowl frame
+  std::vector<Vec3> xi_m;              // tangential spring displacement, bowl frame (at particle a)
   // Super-quadric pairs: the contact normal of the last step in a's body frame, the warm start
   // of the next contact search (zero for spheres). Part of the state: a restart must search
   // from the same start to land on the same bits.
@@ -55,6 +56,9 @@ struct PairHistory {
   // unknown). The search is skipped while the pair's motion since the bound was proven cannot
   // have closed it; part of the state for the same reason as warm_start.
   std::vector<double> gap_m;
+  // Half bowl (bowl.symmetry = half): 1 when the contact is particle a with the image of b
+  // across the periodic seam (neighbour_list.hpp); empty or all zero in a full bowl.
+  std::vector<std::int32_t> image;
   std::size_t size() const { return id_a.size(); }
 };
 

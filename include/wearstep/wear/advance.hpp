@@ -3,6 +3,7 @@
 // complete turn its tally into wear (W_E = alpha S_E, paper eq 6), move the blade mesh, prove
 // the worn mesh sound (CGAL) and check the mass balance. The state is changed only when every
 // check passed.
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -14,6 +15,18 @@
 
 namespace wearstep {
 
+// Can a particle pass through the (worn) blade in one contact? The thinnest part of the blade
+// (min_mesh_thickness), against how deep the fastest particle of the scene (twice the tip
+// speed plus a fall through the bowl) reaches into it: one time step of travel plus the
+// spring's peak overlap v sqrt(m_min / k_n). Its centre leaves on the far side once that
+// reaches the smallest particle radius plus half the thickness.
+struct BladeCrossing {
+  double thickness_m = INFINITY;
+  Vec3 at_m = Vec3::Zero();
+  double speed_m_s = 0.0;
+  double reach_m = 0.0;
+  double limit_m = INFINITY;  // r_min + thickness / 2
+};
 struct WearReport {
   double alpha_m_per_W = 0.0;
   bool calibrated_now = false;       // alpha was calibrated on this window
@@ -25,6 +38,9 @@ struct WearReport {
   MeshCheck check;
   double max_vertex_depth_m = 0.0;   // cumulative, after this erosion
   Vec3 max_vertex_depth_at_m = Vec3::Zero();
+  // The worn blade against the next window's particles (check_blade_crossing refuses a step
+  // whose reach exceeds the limit).
+  BladeCrossing crossing_next;
 };
 
 struct AdvanceResult {
@@ -40,6 +56,11 @@ class MeshRejected : public Error {
   MatrixX3d V_m;
   MatrixX3i F;
 };
+
+BladeCrossing blade_crossing(const Case& c, const State& s);
+// Throws (naming thickness, place, speed and reach) when the reach exceeds the limit (the speed
+// is already the worst the scene can produce).
+void check_blade_crossing(const Case& c, const State& s);
 
 // Runs the window (run_window) and, when it completes, erodes the blade. Throws
 // WornThroughError (nothing changed in the blade), MeshRejected, or Error.

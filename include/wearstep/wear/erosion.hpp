@@ -99,6 +99,15 @@ class WornThroughError : public Error {
 ErosionReport erode(MatrixX3d& V, const MatrixX3i& F, const MeshFeatures& features,
                     const std::vector<double>& wear_depth_m, const ErosionOptions& options = {});
 
+// The thinnest part of a closed mesh: from each vertex along its inward direction (minus the
+// area-weighted normal), the distance to the first triangle not incident to it; the smallest
+// such distance and its vertex. Infinite when no ray hits (an open or degenerate mesh).
+struct MeshThickness {
+  double thickness_m = 0.0;
+  Vec3 at_m = Vec3::Zero();
+};
+MeshThickness min_mesh_thickness(const MatrixX3d& V, const MatrixX3i& F);
+
 // Per vertex (#V), the distance from V's vertex to the surface of the original mesh
 // (V_original, F): the cumulative wear depth. V and V_original share F, vertex for vertex.
 std::vector<double> vertex_wear_depth(const MatrixX3d& V, const MatrixX3d& V_original, const MatrixX3i& F);

@@ -1,0 +1,101 @@
+#include "wearstep/sim/half_bowl.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "wearstep/contact/neighbour_list.hpp"
+#include "wearstep/core/error.hpp"
+
+namespace wearstep {
+
+HalfBowlReport convert_to_half_bowl(State& s) {
+  ParticleArrays& P = s.particles;
+  const std::size_t n = P.size();
+  HalfBowlReport report;
+  // The deepest overlap of the full state: the seam's mirrors may overlap no more than that.
+  PairList list;
+  build_pair_list(P.x_m, P.radius_m, 0.0, list);
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const double gap = (P.x_m[list.i[k]] - P.x_m[list.j[k]]).norm() - P.radius_m[list.i[k]] - P.radius_m[list.j[k]];
+    report.overlap_limit_m = std::max(report.overlap_limit_m, -gap);
+  }
+  std::vector<std::uint8_t> keep(n, 0);
+  for (std::size_t p = 0; p < n; ++p) keep[p] = P.x_m[p].y() >= 0.0 ? 1 : 0;
+  report.dropped_other_half = n - static_cast<std::size_t>(std::count(keep.begin(), keep.end(), 1));
+  // Mirrors across the seam: with the kept particles only, list the image pairs; drop the higher
+  // index of each pair that overlaps too deeply (in index order: the result is deterministic).
+  {
+    std::vector<Vec3> x;
+    std::vector<double> r;
+    std::vector<std::size_t> from;
+    for (std::size_t p = 0; p < n; ++p)
+      if (keep[p]) {
+        x.push_back(P.x_m[p]);
+        r.push_back(P.radius_m[p]);
+        from.push_back(p);
+      }
+    build_pair_list(x, r, 0.0, list, true);
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      if (!list.image[k]) continue;
+      const std::size_t a = from[list.i[k]], b = from[list.j[k]];
+      if (!keep[a] || !keep[b]) continue;
+      const double gap = (P.x_m[a] - half_turn(P.x_m[b])).norm() - P.radius_m[a] - P.radius_m[b];
+      if (-gap > report.overlap_limit_m) {
+        keep[b] = 0;
+        ++report.dropped_overlap;
+      }
+    }
+  }
+  std::vector<std::int64_t> new_id(n, -1);
+  std::size_t m = 0;
+  for (std::size_t p = 0; p < n; ++p) {
+    if (!keep[p]) continue;
+    new_id[p] = static_cast<std::int64_t>(m);
+    P.id[m] = static_cast<std::int64_t>(m);
+    P.radius_m[m] = P.radius_m[p];
+    P.mass_kg[m] = P.mass_kg[p];
+    P.inertia_kg_m2[m] = P.inertia_kg_m2[p];
+    P.shape[m] = P.shape[p];
+    P.orientation[m] = P.orientation[p];
+    P.x_m[m] = P.x_m[p];
+    P.v_m_s[m] = P.v_m_s[p];
+    P.omega_rad_s[m] = P.omega_rad_s[p];
+    P.force_N[m] = P.force_N[p];
+    P.torque_N_m[m] = P.torque_N_m[p];
+    ++m;
+  }
+  if (m == 0) throw Error("the half bowl would hold no particles");
+  P.resize(m);
+  report.kept = m;
+
+  // Histories of kept particles; the renumbering keeps the order, so the lists stay sorted.
+  const PairHistory& H = s.pair_history;
+  PairHistory h2;
+  for (std::size_t k = 0; k < H.size(); ++k) {
+    const std::int64_t a = new_id[static_cast<std::size_t>(H.id_a[k])], b = new_id[static_cast<std::size_t>(H.id_b[k])];
+    if (a < 0 || b < 0) continue;
+    h2.id_a.push_back(a);
+    h2.id_b.push_back(b);
+    h2.xi_m.push_back(H.xi_m[k]);
+    h2.warm_start.push_back(k < H.warm_start.size() ? H.warm_start[k] : Vec3::Zero());
+    h2.gap_m.push_back(k < H.gap_m.size() ? H.gap_m[k] : 0.0);
+    h2.image.push_back(0);
+  }
+  s.pair_history = std::move(h2);
+  const WallHistory& W = s.wall_history;
+  WallHistory w2;
+  for (std::size_t k = 0; k < W.size(); ++k) {
+    const std::int64_t p = new_id[static_cast<std::size_t>(W.particle_id[k])];
+    if (p < 0) continue;
+    w2.particle_id.push_back(p);
+    w2.wall.push_back(W.wall[k]);
+    w2.triangle.push_back(W.triangle[k]);
+    w2.normal.push_back(W.normal[k]);
+    w2.xi_m.push_back(W.xi_m[k]);
+  }
+  s.wall_history = std::move(w2);
+  return report;
+}
+
+}  // namespace wearstep

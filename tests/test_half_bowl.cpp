@@ -1,0 +1,255 @@
+// The half bowl (bowl.symmetry = half): the seam's pair list against brute force, a half-bowl run
+// against the full run of a mirror-symmetric bed, the mesh pairing, and the command line
+// (determinism, restarts, conversions and refusals).
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <set>
+#include <tuple>
+
+#include "cli_fixture.hpp"
+#include "fixtures.hpp"
+#include "wearstep/contact/neighbour_list.hpp"
+#include "wearstep/core/random.hpp"
+#include "wearstep/geometry/blade_mesh.hpp"
+#include "wearstep/io/case.hpp"
+#include "wearstep/io/checkpoint.hpp"
+#include "wearstep/sim/engine.hpp"
+#include "wearstep/sim/half_bowl.hpp"
+#include "wearstep/sim/init.hpp"
+#include "wearstep/sim/scene.hpp"
+#include "wearstep/sim/time_step.hpp"
+
+using namespace wearstep;
+using namespace wearstep::test;
+
+TEST_CASE("the seam's pair list holds exactly the brute-force pairs and image pairs", "[half]") {
+  SplitMix64 rng{7};
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  for (int p = 0; p < 400; ++p) {
+    const double a = 3.14159265358979 * rng.uniform(), rho = 0.006 * std::sqrt(rng.uniform());
+    // A few just below the seam (not yet turned back), some near the axis (own image in reach).
+    double y = rho * std::sin(a);
+    if (p % 25 == 0) y = -0.0002 * rng.uniform();
+    x.emplace_back(rho * std::cos(a), y, 0.004 * rng.uniform());
+    r.push_back(0.0007 + 0.0001 * rng.uniform());
+  }
+  const double margin = 0.0002;
+  PairList list;
+  build_pair_list(x, r, margin, list, true);
+  std::set<std::tuple<int, int, int>> brute;
+  for (int i = 0; i < 400; ++i)
+    for (int j = i; j < 400; ++j) {
+      const double reach = r[i] + r[j] + margin;
+      if (j > i && (x[i] - x[j]).norm() < reach) brute.insert({i, j, 0});
+      if ((x[i] - half_turn(x[j])).norm() < reach) brute.insert({i, j, 1});
+    }
+  std::vector<std::tuple<int, int, int>> got;
+  for (std::size_t k = 0; k < list.size(); ++k) got.emplace_back(list.i[k], list.j[k], list.image[k]);
+  CHECK(std::is_sorted(got.begin(), got.end()));
+  CHECK(std::set<std::tuple<int, int, int>>(got.begin(), got.end()) == brute);
+  CHECK(got.size() == brute.size());
+  std::size_t images = 0, self = 0;
+  for (const auto& [i, j, img] : brute) {
+    images += img;
+    self += img && i == j;
+  }
+  INFO("image pairs " << images << ", self-image pairs " << self);
+  CHECK(images > 20);
+  CHECK(self > 0);
+  // Without the seam, the same list as before: no image pairs.
+  build_pair_list(x, r, margin, list, false);
+  CHECK(std::count(list.image.begin(), list.image.end(), 1) == 0);
+}
+
+TEST_CASE("the blade mesh maps onto itself under the half turn", "[half]") {
+  const TriangleMesh m = build_blade_mesh(0.0398, 0.002, 0.007, 0.0001, 0.0005);
+  const std::vector<std::int32_t> image = half_turn_triangles(m.V_m, m.F, 1e-7);
+  for (std::size_t t = 0; t < image.size(); ++t) {
+    const auto u = static_cast<std::size_t>(image[t]);
+    REQUIRE(image[u] == static_cast<std::int32_t>(t));  // an involution
+    // The same triangle, turned: every vertex of u is the image of a vertex of t.
+    for (int c = 0; c < 3; ++c) {
+      const Vec3 v = half_turn(m.V_m.row(m.F(u, c)).transpose());
+      double best = 1.0;
+      for (int d = 0; d < 3; ++d) best = std::min(best, (v - m.V_m.row(m.F(t, d)).transpose()).norm());
+      REQUIRE(best < 1e-12);
+    }
+  }
+  // A mesh that is not symmetric is refused by name.
+  TriangleMesh bent = m;
+  bent.V_m(0, 0) += 1e-4;
+  CHECK_THROWS_WITH(half_turn_triangles(bent.V_m, bent.F, 1e-7), Catch::Contains("has no image"));
+}
+
+namespace {
+
+// A bed and its mirror image: the half bowl's particles, plus their half turns as particles
+// m..2m-1. No histories; a swirl about z so that particles cross the seam.
+State mirror_full(const State& half, double swirl_rad_s) {
+  State full = half;
+  auto& P = full.particles;
+  const std::size_t m = half.particles.size();
+  P.resize(2 * m);
+  for (std::size_t p = 0; p < m; ++p) {
+    P.v_m_s[p] += swirl_rad_s * Vec3::UnitZ().cross(P.x_m[p]);
+    P.force_N[p].setZero();
+    P.torque_N_m[p].setZero();
+  }
+  for (std::size_t p = 0; p < m; ++p) {
+    const std::size_t q = p + m;
+    P.id[q] = static_cast<std::int64_t>(q);
+    P.radius_m[q] = P.radius_m[p];
+    P.mass_kg[q] = P.mass_kg[p];
+    P.inertia_kg_m2[q] = P.inertia_kg_m2[p];
+    P.shape[q] = P.shape[p];
+    P.orientation[q] = P.orientation[p];
+    P.x_m[q] = half_turn(P.x_m[p]);
+    P.v_m_s[q] = half_turn(P.v_m_s[p]);
+    P.omega_rad_s[q] = half_turn(P.omega_rad_s[p]);
+  }
+  full.pair_history = PairHistory{};
+  full.wall_history = WallHistory{};
+  return full;
+}
+
+}  // namespace
+
+TEST_CASE("a half-bowl run follows the full run of a mirror-symmetric bed", "[half][physics]") {
+  // Tiny case, settled as a full bowl, cut to its half (convert_to_half_bowl), mirrored back to
+  // a symmetric full bed. Both run 4000 steps (blade turning, particles swirling across the
+  // seam); the half bowl must track the full run's particles (or their mirrors, after a
+  // crossing), torque and per-triangle tallies to rounding growth.
+  const Case full_case = read_case_file(source_path("tests/cases/tiny.ini"));
+  const Case half_case = read_case_file(source_path("tests/cases/tiny.ini"), {"bowl.symmetry=half"});
+  InitReport rep;
+  State base = initialize_state(full_case, case_to_ini(full_case), nullptr, rep);
+  convert_to_half_bowl(base);
+  // Above the bed, two particles that meet across the seam (A with B's mirror) and one that
+  // meets its own mirror on the axis.
+  double z_top = 0.0;
+  for (const Vec3& x : base.particles.x_m) z_top = std::max(z_top, x.z());
+  const double z = z_top + 0.003, r = 0.00075;
+  add_sphere(base, Vec3(0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), r, 2500.0);
+  add_sphere(base, Vec3(-0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), r, 2500.0);
+  add_sphere(base, Vec3(0.0009, 0.0, z + 0.002), Vec3(-0.3, 0.0, 0.0), r, 2500.0);
+  const State full0 = mirror_full(base, 60.0);
+  State full = full0;
+  State half = full0;
+  const std::size_t m = base.particles.size();
+  half.particles.resize(m);
+  full.tally.clear();
+  half.tally.clear();
+  const double dt = derive_time_step(full_case).dt_s;
+  const Scene full_scene = make_scene(full_case, full, dt);
+  const Scene half_scene = make_scene(half_case, half, dt);
+  REQUIRE(half_scene.half_bowl);
+  Engine ef(full_scene, full), eh(half_scene, half);
+  double angle = full.blade.angle_rad, torque_f = 0.0, torque_h = 0.0, torque_diff = 0.0;
+  std::size_t image_contacts = 0, self_contacts = 0;
+  for (int step = 0; step < 4000; ++step) {
+    angle += full_scene.blade_omega_rad_s * dt;
+    ef.step(angle);
+    eh.step(angle);
+    if (step == 30 || step == 110) {  // A meets B's mirror, then the third its own
+      eh.store_histories();
+      const PairHistory& H = half.pair_history;
+      for (std::size_t k = 0; k < H.size(); ++k) {
+        image_contacts += static_cast<std::size_t>(H.image[k]);
+        self_contacts += H.image[k] && H.id_a[k] == H.id_b[k];
+      }
+    }
+    torque_f += ef.last_blade_torque_N_m();
+    torque_h += eh.last_blade_torque_N_m();
+    torque_diff = std::max(torque_diff, std::abs(ef.last_blade_torque_N_m() - eh.last_blade_torque_N_m()));
+  }
+  double worst = 0.0;
+  int crossed = 0;
+  for (std::size_t p = 0; p < m; ++p) {
+    const Vec3& xh = half.particles.x_m[p];
+    const double same = (xh - full.particles.x_m[p]).norm(), mirrored = (xh - full.particles.x_m[p + m]).norm();
+    crossed += mirrored < same;
+    worst = std::max(worst, std::min(same, mirrored));
+    CHECK(xh.y() >= 0.0);
+  }
+  // Contacts across the seam (and with a particle's own mirror) were exercised and stored.
+  INFO("image contacts stored " << image_contacts << ", of them with the own mirror " << self_contacts);
+  CHECK(image_contacts >= 2);
+  CHECK(self_contacts >= 1);
+  double e_full = 0.0, e_half = 0.0, tri_diff = 0.0, tri_max = 0.0;
+  for (std::size_t t = 0; t < full.tally.shear_energy_J.size(); ++t) {
+    e_full += full.tally.shear_energy_J[t];
+    e_half += half.tally.shear_energy_J[t];
+    tri_diff = std::max(tri_diff, std::abs(full.tally.shear_energy_J[t] - half.tally.shear_energy_J[t]));
+    tri_max = std::max(tri_max, full.tally.shear_energy_J[t]);
+  }
+  INFO(m << " particles in the half, " << crossed << " crossed the seam an odd number of times; worst position "
+         << worst << " m; torque " << torque_f << " vs " << torque_h << " (largest step difference " << torque_diff
+         << "); shear energy " << e_full << " vs " << e_half << " J, largest triangle difference " << tri_diff
+         << " of " << tri_max);
+  CHECK(crossed >= 3);
+  CHECK(worst < 1e-9);                                   // 1 nm after 4000 steps (rounding growth only)
+  CHECK(std::abs(torque_h - torque_f) <= 1e-6 * std::abs(torque_f));
+  REQUIRE(e_full > 0.0);
+  CHECK(std::abs(e_half - e_full) <= 1e-6 * e_full);
+  CHECK(tri_diff <= 1e-6 * tri_max);
+}
+
+namespace {
+Run cli(const std::string& a) { return run_cli(a); }
+std::string tiny() { return source_path("tests/cases/tiny.ini"); }
+}  // namespace
+
+TEST_CASE("half bowl on the command line: same bits for any threads and split, conversions", "[half][cli]") {
+  const std::string h0 = scratch("half-000.h5");
+  Run r = cli("init " + tiny() + " --set bowl.symmetry=half -o " + h0 + " --quiet --force");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const State s0 = read_checkpoint(h0);
+  CHECK(s0.particles.size() == 40);  // (80 + 1) / 2
+  for (const Vec3& x : s0.particles.x_m) CHECK(x.y() >= 0.0);
+
+  const std::string a = scratch("half-a.h5"), b = scratch("half-b.h5"), c1 = scratch("half-c1.h5"),
+                    c = scratch("half-c.h5");
+  REQUIRE(cli("step " + h0 + " -o " + a + " --threads 1 --quiet --force").exit_code == 0);
+  REQUIRE(cli("step " + h0 + " -o " + b + " --threads 2 --quiet --force").exit_code == 0);
+  REQUIRE(cli("step " + h0 + " -o " + c1 + " --until 0.37 --threads 2 --quiet --force").exit_code == 0);
+  REQUIRE(cli("step " + c1 + " -o " + c + " --threads 1 --quiet --force").exit_code == 0);
+  CHECK(state_content_hash(read_checkpoint(a)) == state_content_hash(read_checkpoint(b)));
+  CHECK(state_content_hash(read_checkpoint(a)) == state_content_hash(read_checkpoint(c)));
+  // The wear of a half bowl is symmetric: each triangle's depth equals its image's.
+  const State sa = read_checkpoint(a);
+  const std::vector<std::int32_t> image = half_turn_triangles(sa.blade.V_original_m, sa.blade.F, 1e-7);
+  double worst = 0.0, deepest = 0.0;
+  for (std::size_t t = 0; t < image.size(); ++t) {
+    worst = std::max(worst, std::abs(sa.wear.last_depth_m[t] - sa.wear.last_depth_m[static_cast<std::size_t>(image[t])]));
+    deepest = std::max(deepest, sa.wear.last_depth_m[t]);
+  }
+  REQUIRE(deepest > 0.0);
+  CHECK(worst <= 1e-12 * deepest);
+
+  // Conversions: a full bowl forks into a half; back, or mid-window, is refused by name.
+  const std::string f0 = scratch("full-000.h5"), fh = scratch("full-to-half.h5");
+  REQUIRE(cli("init " + tiny() + " -o " + f0 + " --quiet --force").exit_code == 0);
+  r = cli("fork " + f0 + " -o " + fh + " --set bowl.symmetry=half --force");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("half bowl:") && Catch::Contains("of y < 0"));
+  const State sh = read_checkpoint(fh);
+  CHECK(sh.particles.size() < 45);
+  CHECK(sh.particles.size() > 25);
+  REQUIRE(cli("step " + fh + " -o " + scratch("full-to-half-1.h5") + " --quiet --force").exit_code == 0);
+  r = cli("fork " + a + " -o " + scratch("back.h5") + " --set bowl.symmetry=full --force");
+  CHECK(r.exit_code != 0);
+  CHECK_THAT(r.output, Catch::Contains("is a half bowl"));
+  const std::string mid = scratch("full-mid.h5");
+  REQUIRE(cli("step " + f0 + " -o " + mid + " --until 0.5 --quiet --force").exit_code == 0);
+  r = cli("fork " + mid + " -o " + scratch("mid-half.h5") + " --set bowl.symmetry=half --force");
+  CHECK(r.exit_code != 0);
+  CHECK_THAT(r.output, Catch::Contains("end of a window"));
+  r = cli("init " + source_path("cases/mini-sq.ini") + " --set bowl.symmetry=half -o " + scratch("sq-half.h5") +
+          " --quiet --force");
+  CHECK(r.exit_code != 0);
+  CHECK_THAT(r.output, Catch::Contains("bowl.symmetry = half is implemented for spheres only"));
+}

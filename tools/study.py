@@ -1,0 +1,446 @@
+#!/usr/bin/python3
+"""Speed against accuracy: a grid of fidelity settings, each run for one wear window from the
+same settled bed and compared with a reference run at the finest settings.
+
+Run with Debian's Python (h5py, matplotlib, numpy):
+
+    /usr/bin/python3 tools/study.py run   [--plan mini] [--dir checkpoints/study-mini] [--threads 1]
+    /usr/bin/python3 tools/study.py report [--plan mini] [--dir checkpoints/study-mini]
+
+`run` is resumable: a run whose end checkpoint exists is not run again, so a killed study goes
+on where it stopped. Each run is a `wearstep fork` of a settled start (with the knob changed)
+followed by one `wearstep step`; the cost is that step's wall time (its provenance), one wear
+window at the setting. `report` compares every run's end checkpoint with the reference's:
+
+  shear_L2    relative L2 difference of the mean shear power field. Fields of different meshes
+              are compared on common bins: each face of the box blade is cut into 1 mm squares,
+              and each triangle's power is shared among its bins by area (16 sub-triangles).
+  shear_hot   relative error of the power of the reference's hottest bin (it sets the deepest
+              wear and the calibrated alpha).
+  torque      relative error of the window's mean blade torque.
+  bed         relative error of the bed height at the end of the window.
+  hausdorff   symmetric Hausdorff distance of the worn blade to the reference's worn blade
+              (`wearstep diff`, CGAL), in um. All runs use the reference's calibrated alpha, so
+              wear depths compare directly.
+
+The noise floor is the same set of errors for the reference forked with other seeds
+(`wearstep fork --seed`): a setting differs from the reference only where its error is above
+that floor. `report` writes results.json, table.md (the table of docs/speed-accuracy.md) and
+speed-accuracy.png (cost against each error, one colour per knob, Pareto front marked).
+"""
+
+import argparse
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# WEARSTEP_BIN: a copy of the binary, so that a rebuild during a long study does not change it.
+WEARSTEP = os.environ.get("WEARSTEP_BIN", os.path.join(ROOT, "build", "wearstep"))
+
+# The reference: the finest settings the study affords on the case. Every run changes one knob
+# of it (to something cheaper), except `defaults`, which is the case file's own settings.
+PLANS = {
+    "mini": {
+        "case": "cases/mini.ini",
+        "ref_edge_m": 0.00025,
+        "reference": {"contact.k_n_N_per_m": "8000", "time.steps_per_collision": "40",
+                      "time.window_revolutions": "2"},
+        "seeds": [1, 2],
+        "runs": [
+            ("dt", "t_c/20", {"time.steps_per_collision": "20"}, None),
+            ("dt", "t_c/10", {"time.steps_per_collision": "10"}, None),
+            ("dt", "t_c/5", {"time.steps_per_collision": "5"}, None),
+            ("k_n", "2000 N/m", {"contact.k_n_N_per_m": "2000"}, None),
+            ("k_n", "500 N/m", {"contact.k_n_N_per_m": "500"}, None),
+            ("window", "1 rev", {"time.window_revolutions": "1"}, None),
+            ("window", "0.5 rev", {"time.window_revolutions": "0.5"}, None),
+            ("edge", "0.5 mm", {}, 0.0005),
+            ("edge", "1 mm", {}, 0.001),
+            ("defaults", "case file", {"contact.k_n_N_per_m": "2000",
+                                       "time.steps_per_collision": "20"}, 0.0005),
+        ],
+    },
+    # The half bowl (bowl.symmetry = half) against the full bowl from the same settled start, at
+    # the case file's own settings; the seed fork gives the noise floor at these settings.
+    "mini-half": {
+        "case": "cases/mini.ini",
+        "ref_edge_m": 0.0005,
+        "reference": {"time.window_revolutions": "2"},
+        "seeds": [1],
+        "runs": [
+            ("half bowl", "half", {"bowl.symmetry": "half"}, None),
+        ],
+    },
+    # A smoke test of the tool itself (tests/test_study.sh): seconds, not evidence.
+    "tiny": {
+        "case": "tests/cases/tiny.ini",
+        "ref_edge_m": 0.0005,
+        "reference": {"time.steps_per_collision": "20", "time.window_revolutions": "0.04"},
+        "seeds": [1],
+        "runs": [
+            ("dt", "t_c/10", {"time.steps_per_collision": "10"}, None),
+            ("edge", "1 mm", {}, 0.001),
+        ],
+    },
+    # Case 3 is ~15x the particles of mini: a partial grid (one window of a reference and the
+    # cheapest settings) is what a few hours allow.
+    "case3": {
+        "case": "cases/case3.ini",
+        "ref_edge_m": 0.0005,
+        "reference": {"time.steps_per_collision": "20", "time.window_revolutions": "0.5"},
+        "seeds": [1],
+        "runs": [
+            ("dt", "t_c/10", {"time.steps_per_collision": "10"}, None),
+            ("window", "0.25 rev", {"time.window_revolutions": "0.25"}, None),
+        ],
+    },
+}
+
+BIN_M = 0.001
+
+
+def log(msg):
+    print(time.strftime("%H:%M:%S ") + msg, flush=True)
+
+
+def wearstep(*args, capture=False, ok=(0,)):
+    cmd = [WEARSTEP] + [str(a) for a in args]
+    if capture:
+        out = subprocess.run(cmd, check=False, capture_output=True, text=True)
+        if out.returncode not in ok:
+            sys.exit("study: `%s` failed (exit %d): %s" % (" ".join(cmd), out.returncode,
+                                                           out.stderr.strip()[-2000:]))
+        return out.stdout
+    r = subprocess.run(cmd, check=False)
+    if r.returncode != 0:
+        sys.exit("study: `%s` failed (exit %d)" % (" ".join(cmd), r.returncode))
+    return None
+
+
+def sets(d):
+    out = []
+    for k, v in d.items():
+        out += ["--set", "%s=%s" % (k, v)]
+    return out
+
+
+def inspect(path):
+    return json.loads(wearstep("inspect", "--json", path, capture=True))
+
+
+def run_name(knob, label):
+    return (knob + "-" + label).replace("/", "").replace(" ", "").replace(".", "p")
+
+
+def base_path(d, edge_m):
+    return os.path.join(d, "base-edge%gum.h5" % (edge_m * 1e6))
+
+
+def plan_runs(plan):
+    """(name, knob, label, settings, edge) for every run, reference and seeds first."""
+    ref = dict(plan["reference"])
+    runs = [("reference", "reference", "", ref, plan["ref_edge_m"], None)]
+    for s in plan["seeds"]:
+        runs.append(("seed%d" % s, "noise", "seed %d" % s, ref, plan["ref_edge_m"], s))
+    for knob, label, change, edge in plan["runs"]:
+        st = dict(ref)
+        st.update(change)
+        runs.append((run_name(knob, label), knob, label, st, edge or plan["ref_edge_m"], None))
+    return runs
+
+
+def cmd_run(args):
+    plan = PLANS[args.plan]
+    d = args.dir
+    os.makedirs(d, exist_ok=True)
+    if not os.access(WEARSTEP, os.X_OK):
+        sys.exit("study: %s not found; build first (README)" % WEARSTEP)
+    runs = plan_runs(plan)
+    if args.only:
+        runs = [r for r in runs if r[0] in args.only.split(",") or r[0] == "reference"]
+    alpha = None
+    t0 = time.time()
+    for i, (name, knob, label, st, edge, seed) in enumerate(runs):
+        end = os.path.join(d, name + "-end.h5")
+        if os.path.exists(end):
+            if name == "reference":
+                alpha = inspect(end)["wear"]["alpha_m_per_W"]
+            continue
+        base = base_path(d, edge)
+        if not os.path.exists(base):
+            log("init %s (edge %g mm)" % (base, edge * 1e3))
+            wearstep("init", plan["case"], "-o", base, "--set", "blade.edge_length_m=%g" % edge,
+                     "--threads", args.threads, "--quiet", "--force")
+        start = os.path.join(d, name + "-start.h5")
+        fork_sets = dict(st)
+        if name != "reference":
+            if alpha is None:
+                sys.exit("study: the reference must run first (its alpha is every run's alpha)")
+            fork_sets["wear.alpha_m_per_W"] = repr(alpha)
+        extra = ["--seed", seed] if seed is not None else []
+        wearstep("fork", base, "-o", start, *sets(fork_sets), *extra, "--force", capture=True)
+        log("[%d/%d] step %s (%s %s), %.0f min so far" % (i + 1, len(runs), name, knob, label,
+                                                          (time.time() - t0) / 60))
+        wearstep("step", start, "-o", end, "--threads", args.threads, "--quiet", "--force")
+        if name == "reference":
+            alpha = inspect(end)["wear"]["alpha_m_per_W"]
+        log("  %s done: %.0f s" % (name, inspect(end)["provenance"]["wall_time_s"]))
+
+
+# ---- comparison -----------------------------------------------------------------------------
+
+def binned_power(path):
+    """Mean shear power (W) per (face, 1 mm square) bin of the blade, from the original mesh."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        V = f["/blade/V_original_m"][...]
+        F = f["/blade/F"][...]
+        E = f["/tally/shear_energy_J"][...]
+    info = inspect(path)
+    elapsed = info["window"]["elapsed_s"]
+    P = E / elapsed
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    n = np.cross(b - a, c - a)
+    axis = np.argmax(np.abs(n), axis=1)
+    sign = np.sign(n[np.arange(len(n)), axis]).astype(int)
+    face = axis * 2 + (sign > 0)
+    bins = {}
+    k = 4  # 4 x 4 = 16 sub-triangles per triangle, power shared evenly
+    pts = []
+    for i in range(k):
+        for j in range(k - i):
+            pts.append(((i + 1 / 3) / k, (j + 1 / 3) / k))
+            if i + j < k - 1:
+                pts.append(((i + 2 / 3) / k, (j + 2 / 3) / k))
+    w = 1.0 / len(pts)
+    for (u, v) in pts:
+        p = a + u * (b - a) + v * (c - a)
+        cell = np.floor(p / BIN_M).astype(np.int64)
+        keys = np.stack([face, cell[:, 0], cell[:, 1], cell[:, 2]], axis=1)
+        for key, pw in zip(map(tuple, keys), P * w):
+            bins[key] = bins.get(key, 0.0) + pw
+    return bins, info
+
+
+def errors(path, ref_bins, ref_info, ref_end):
+    bins, info = binned_power(path)
+    keys = sorted(set(bins) | set(ref_bins))
+    x = np.array([bins.get(k, 0.0) for k in keys])
+    r = np.array([ref_bins.get(k, 0.0) for k in keys])
+    hot = int(np.argmax(r))
+    diff = json.loads(wearstep("diff", "--json", path, ref_end, capture=True, ok=(0, 1)))
+    tq, tq_ref = info["blade"]["mean_torque_N_m"], ref_info["blade"]["mean_torque_N_m"]
+    return {
+        "shear_L2": float(np.linalg.norm(x - r) / np.linalg.norm(r)),
+        "shear_hot": float(abs(x[hot] - r[hot]) / r[hot]),
+        "torque": abs(tq - tq_ref) / abs(tq_ref),
+        "bed": abs(info["bed_height_m"] - ref_info["bed_height_m"]) / ref_info["bed_height_m"],
+        "hausdorff_um": diff["blade"]["hausdorff_m"] * 1e6,
+        "wall_s": info["provenance"]["wall_time_s"],
+        "threads": info["provenance"]["threads"],
+        "mean_torque_N_m": tq,
+        "mean_shear_power_W": info["tally"]["mean_shear_power_W"],
+        "bed_height_m": info["bed_height_m"],
+        "largest_overlap_m": info["largest_overlap_m"]["any"],
+        "dt_s": info["window"]["dt_s"],
+        "window_steps": info["window"]["steps_total"],
+    }
+
+
+METRICS = [("shear_L2", "shear power field, relative L2", 100, "%"),
+           ("shear_hot", "hottest bin's shear power", 100, "%"),
+           ("torque", "mean blade torque", 100, "%"),
+           ("bed", "bed height", 100, "%"),
+           ("hausdorff_um", "worn blade, Hausdorff to reference", 1, "um")]
+
+
+def pareto(points):
+    """Indices of the points not beaten on both cost and error (lower is better on both)."""
+    keep = []
+    for i, (c, e) in enumerate(points):
+        if not any((c2 <= c and e2 <= e) and (c2 < c or e2 < e) for c2, e2 in points):
+            keep.append(i)
+    return sorted(keep, key=lambda i: points[i][0])
+
+
+def cmd_report(args):
+    plan = PLANS[args.plan]
+    d = args.dir
+    ref_end = os.path.join(d, "reference-end.h5")
+    if not os.path.exists(ref_end):
+        sys.exit("study: %s missing: run `study.py run` first" % ref_end)
+    ref_bins, ref_info = binned_power(ref_end)
+    results = {"plan": args.plan, "case": plan["case"], "reference": plan["reference"],
+               "reference_edge_m": plan["ref_edge_m"],
+               "reference_run": {"wall_s": ref_info["provenance"]["wall_time_s"],
+                                 "threads": ref_info["provenance"]["threads"],
+                                 "host": ref_info["provenance"]["host"],
+                                 "date_utc": ref_info["provenance"]["created_utc"],
+                                 "mean_torque_N_m": ref_info["blade"]["mean_torque_N_m"],
+                                 "mean_shear_power_W": ref_info["tally"]["mean_shear_power_W"],
+                                 "bed_height_m": ref_info["bed_height_m"],
+                                 "alpha_m_per_W": ref_info["wear"]["alpha_m_per_W"],
+                                 "dt_s": ref_info["window"]["dt_s"]},
+               "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
+               "runs": []}
+    for name, knob, label, st, edge, seed in plan_runs(plan)[1:]:
+        end = os.path.join(d, name + "-end.h5")
+        if not os.path.exists(end):
+            continue
+        e = errors(end, ref_bins, ref_info, ref_end)
+        e.update({"name": name, "knob": knob, "label": label})
+        results["runs"].append(e)
+    noise = [r for r in results["runs"] if r["knob"] == "noise"]
+    floor = {m: max([r[m] for r in noise], default=float("nan")) for m, _, _, _ in METRICS}
+    results["noise_floor"] = floor
+    for r in results["runs"]:
+        r["above_noise"] = {m: bool(r[m] > floor[m]) for m, _, _, _ in METRICS}
+    with open(os.path.join(d, "results.json"), "w") as f:
+        json.dump(results, f, indent=1)
+    write_table(results, os.path.join(d, "table.md"))
+    chart(results, os.path.join(d, "speed-accuracy.png"))
+    log("wrote %s/results.json, table.md, speed-accuracy.png" % d)
+
+
+def write_table(res, path):
+    ref = res["reference_run"]
+    lines = ["Reference: %s with %s, edge %g mm: %.4g s per window on %d thread(s); mean torque "
+             "%.4g N m, mean shear power %.4g W, bed %.2f mm, alpha %.3g m/W." % (
+                 res["case"], ", ".join("%s = %s" % kv for kv in res["reference"].items()),
+                 res["reference_edge_m"] * 1e3, ref["wall_s"], ref["threads"],
+                 ref["mean_torque_N_m"], ref["mean_shear_power_W"], ref["bed_height_m"] * 1e3,
+                 ref["alpha_m_per_W"]),
+             "",
+             "| knob | setting | wall s / window | cost vs ref | shear L2 | hottest bin | torque "
+             "| bed | worn blade (Hausdorff) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in res["runs"]:
+        cells = []
+        for m, _, scale, unit in METRICS:
+            v = r[m] * scale
+            s = ("%.1f %s" % (v, unit)) if unit == "%" else ("%.1f um" % v)
+            if r["knob"] != "noise" and not r["above_noise"][m]:
+                s += " (noise)"
+            cells.append(s)
+        lines.append("| %s | %s | %.4g | %.3g | %s |" % (
+            r["knob"], r["label"], r["wall_s"], r["wall_s"] / ref["wall_s"], " | ".join(cells)))
+    lines.append("")
+    lines.append("\"(noise)\": not above the noise floor (the largest error of the seed forks).")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def chart(res, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    runs = [r for r in res["runs"] if r["knob"] != "noise"]
+    knobs = sorted(set(r["knob"] for r in runs))
+    colours = dict(zip(knobs, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    fig, grid = plt.subplots(2, 3, figsize=(13, 8.2), sharey=True)
+    axes = list(grid.flat)[:len(METRICS)]
+    legend_ax = grid.flat[len(METRICS)]
+    legend_ax.axis("off")
+    ref_wall = res["reference_run"]["wall_s"]
+    for ax, (m, title, scale, unit) in zip(axes, METRICS):
+        floor = res["noise_floor"][m] * scale
+        if math.isfinite(floor):
+            ax.axvspan(0, floor, color="0.88", zorder=0, label="noise floor (seeds)")
+        ax.scatter([0], [ref_wall], marker="*", s=120, color="k", zorder=3, label="reference")
+        for r in runs:
+            ax.scatter(r[m] * scale, r["wall_s"], color=colours[r["knob"]], zorder=3,
+                       label=r["knob"])
+            ax.annotate(r["label"], (r[m] * scale, r["wall_s"]), fontsize=7,
+                        xytext=(3, 3), textcoords="offset points")
+        pts = [(ref_wall, 0.0)] + [(r["wall_s"], r[m] * scale) for r in runs]
+        front = pareto(pts)
+        ax.plot([pts[i][1] for i in front], [pts[i][0] for i in front], "k--", lw=0.8,
+                zorder=2, label="Pareto front")
+        ax.set_xlabel("error of %s [%s]" % (title, unit))
+        ax.set_title(title, fontsize=9)
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in (grid[0][0], grid[1][0]):
+        ax.set_ylabel("wall time per window [s] (%d thread)" % res["reference_run"]["threads"])
+    handles, labels = axes[0].get_legend_handles_labels()
+    uniq = dict(zip(labels, handles))
+    legend_ax.legend(uniq.values(), uniq.keys(), loc="center", fontsize=9,
+                     title="one knob changed from the reference")
+    fig.suptitle("wearstep speed against accuracy, %s (reference at the finest settings; %s)" % (
+        res["case"], res["reference_run"]["date_utc"][:10]), fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    fig.savefig(path, dpi=110)
+
+
+def cmd_selftest(args):
+    """The tool's own test (ctest `study`): the tiny plan end to end, then checks that can fail."""
+    import tempfile
+    failures = []
+
+    def check(ok, what):
+        print(("ok    " if ok else "FAIL  ") + what, flush=True)
+        if not ok:
+            failures.append(what)
+
+    with tempfile.TemporaryDirectory() as d:
+        args.plan, args.dir, args.only = "tiny", d, ""
+        cmd_run(args)
+        cmd_report(args)
+        ref_end = os.path.join(d, "reference-end.h5")
+        import h5py
+        bins, info = binned_power(ref_end)
+        with h5py.File(ref_end, "r") as f:
+            total = float(f["/tally/shear_energy_J"][...].sum()) / info["window"]["elapsed_s"]
+        check(total > 0 and abs(sum(bins.values()) - total) <= 1e-12 * total,
+              "binning keeps the total shear power (%.6g W in bins, %.6g W in the tally)" % (
+                  sum(bins.values()), total))
+        e = errors(ref_end, bins, info, ref_end)
+        check(all(e[m] == 0 for m, _, _, _ in METRICS), "the reference against itself has no error: %s" % (
+            {m: e[m] for m, _, _, _ in METRICS}))
+        check(pareto([(1, 3), (2, 2), (3, 1), (2, 3), (3, 3)]) == [0, 1, 2], "Pareto front of a known set")
+        with open(os.path.join(d, "results.json")) as f:
+            res = json.load(f)
+        names = [r["name"] for r in res["runs"]]
+        check(names == ["seed1", "dt-t_c10", "edge-1mm"], "every run reported: %s" % names)
+        check(all(math.isfinite(r[m]) for r in res["runs"] for m, _, _, _ in METRICS),
+              "every error is a finite number")
+        coarse = [r for r in res["runs"] if r["name"] == "dt-t_c10"][0]
+        check(coarse["window_steps"] * 2 == info["window"]["steps_total"],
+              "t_c/10 takes half the reference's steps (%d vs %d)" % (coarse["window_steps"],
+                                                                    info["window"]["steps_total"]))
+        check(coarse["shear_L2"] > 0, "a coarser time step changes the shear field")
+        png = os.path.join(d, "speed-accuracy.png")
+        with open(png, "rb") as f:
+            head = f.read(8)
+        check(head == b"\x89PNG\r\n\x1a\n" and os.path.getsize(png) > 10000,
+              "the chart is a PNG of more than 10 kB (%d bytes)" % os.path.getsize(png))
+        with open(os.path.join(d, "table.md")) as f:
+            rows = [l for l in f if l.startswith("| ") and not l.startswith("| knob")]
+        check(len(rows) == 3, "one table row per run (%d)" % len(rows))
+    print("%d failed" % len(failures))
+    sys.exit(1 if failures else 0)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("action", choices=["run", "report", "selftest"])
+    p.add_argument("--plan", choices=sorted(PLANS), default="mini")
+    p.add_argument("--dir", default=None, help="output folder (default checkpoints/study-PLAN)")
+    p.add_argument("--threads", default="1", help="threads of every init and step (default 1)")
+    p.add_argument("--only", default="", help="comma-separated run names (the reference always runs)")
+    args = p.parse_args()
+    if args.dir is None:
+        args.dir = os.path.join(ROOT, "checkpoints", "study-" + args.plan)
+    os.chdir(ROOT)
+    {"run": cmd_run, "report": cmd_report, "selftest": cmd_selftest}[args.action](args)
+
+
+if __name__ == "__main__":
+    main()
