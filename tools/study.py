@@ -5,12 +5,14 @@ same settled bed and compared with a reference run at the finest settings.
 Run with Debian's Python (h5py, matplotlib, numpy):
 
     /usr/bin/python3 tools/study.py run   [--plan mini] [--dir checkpoints/study-mini] [--threads 1]
+    /usr/bin/python3 tools/study.py time   [--plan mini] [--steps 3000]   (on an idle machine)
     /usr/bin/python3 tools/study.py report [--plan mini] [--dir checkpoints/study-mini]
 
 `run` is resumable: a run whose end checkpoint exists is not run again, so a killed study goes
 on where it stopped. Each run is a `wearstep fork` of a settled start (with the knob changed)
 followed by one `wearstep step`; the cost is that step's wall time (its provenance), one wear
-window at the setting. `report` compares every run's end checkpoint with the reference's:
+window at the setting, or, after `time`, each start stepped a few thousand steps back to back and
+scaled to its window (a long study shares the machine with other work; the timing pass does not). `report` compares every run's end checkpoint with the reference's:
 
   shear_L2    relative L2 difference of the mean shear power field. Fields of different meshes
               are compared on common bins: each face of the box blade is cut into 1 mm squares,
@@ -194,6 +196,38 @@ def cmd_run(args):
         log("  %s done: %.0f s" % (name, inspect(end)["provenance"]["wall_time_s"]))
 
 
+def cmd_time(args):
+    """Cost without the noise of a busy machine: each run's start, stepped --max-steps N back to
+    back (nothing else should run meanwhile), scaled to the run's window. Writes timing.json."""
+    plan = PLANS[args.plan]
+    d = args.dir
+    timing = {"steps": int(args.steps), "threads": int(args.threads), "date_utc": time.strftime(
+        "%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "runs": {}}
+    tmp = os.path.join(d, "timing-scratch.h5")
+    for name, knob, label, st, edge, seed in plan_runs(plan):
+        start, end = os.path.join(d, name + "-start.h5"), os.path.join(d, name + "-end.h5")
+        if not (os.path.exists(start) and os.path.exists(end)):
+            continue
+        out = wearstep("step", start, "-o", tmp, "--max-steps", args.steps, "--threads", args.threads,
+                       "--quiet", "--force", capture=True)
+        rate = None
+        for line in out.splitlines():
+            if "M particle-steps/s" in line:
+                rate = float(line.split("M particle-steps/s")[0].split()[-1]) * 1e6
+        if rate is None:
+            sys.exit("study: no particle-steps/s in the output of step %s" % start)
+        info = inspect(end)
+        window_s = info["window"]["steps_total"] * info["particles"] / rate
+        timing["runs"][name] = {"particle_steps_per_s": rate, "window_s": window_s,
+                                "particles": info["particles"]}
+        log("%-22s %.3g M p-steps/s, %.4g s per window (%d particles)" % (
+            name, rate / 1e6, window_s, info["particles"]))
+    if os.path.exists(tmp):
+        os.remove(tmp)
+    with open(os.path.join(d, "timing.json"), "w") as f:
+        json.dump(timing, f, indent=1)
+
+
 # ---- comparison -----------------------------------------------------------------------------
 
 def binned_power(path):
@@ -297,6 +331,19 @@ def cmd_report(args):
         e = errors(end, ref_bins, ref_info, ref_end)
         e.update({"name": name, "knob": knob, "label": label})
         results["runs"].append(e)
+    tpath = os.path.join(d, "timing.json")
+    if os.path.exists(tpath):
+        with open(tpath) as f:
+            timing = json.load(f)
+        results["timing"] = {k: timing[k] for k in ("steps", "threads", "date_utc")}
+        t = timing["runs"]
+        results["reference_run"]["cost_s"] = t["reference"]["window_s"]
+        for r in results["runs"]:
+            r["cost_s"] = t[r["name"]]["window_s"] if r["name"] in t else r["wall_s"]
+    else:
+        results["reference_run"]["cost_s"] = results["reference_run"]["wall_s"]
+        for r in results["runs"]:
+            r["cost_s"] = r["wall_s"]
     noise = [r for r in results["runs"] if r["knob"] == "noise"]
     floor = {m: max([r[m] for r in noise], default=float("nan")) for m, _, _, _ in METRICS}
     results["noise_floor"] = floor
@@ -314,11 +361,11 @@ def write_table(res, path):
     lines = ["Reference: %s with %s, edge %g mm: %.4g s per window on %d thread(s); mean torque "
              "%.4g N m, mean shear power %.4g W, bed %.2f mm, alpha %.3g m/W." % (
                  res["case"], ", ".join("%s = %s" % kv for kv in res["reference"].items()),
-                 res["reference_edge_m"] * 1e3, ref["wall_s"], ref["threads"],
+                 res["reference_edge_m"] * 1e3, ref["cost_s"], ref["threads"],
                  ref["mean_torque_N_m"], ref["mean_shear_power_W"], ref["bed_height_m"] * 1e3,
                  ref["alpha_m_per_W"]),
              "",
-             "| knob | setting | wall s / window | cost vs ref | shear L2 | hottest bin | torque "
+             "| knob | setting | s per window | cost vs ref | shear L2 | hottest bin | torque "
              "| bed | worn blade (Hausdorff) |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in res["runs"]:
@@ -330,9 +377,15 @@ def write_table(res, path):
                 s += " (noise)"
             cells.append(s)
         lines.append("| %s | %s | %.4g | %.3g | %s |" % (
-            r["knob"], r["label"], r["wall_s"], r["wall_s"] / ref["wall_s"], " | ".join(cells)))
+            r["knob"], r["label"], r["cost_s"], r["cost_s"] / ref["cost_s"], " | ".join(cells)))
     lines.append("")
     lines.append("\"(noise)\": not above the noise floor (the largest error of the seed forks).")
+    if "timing" in res:
+        lines.append("Cost: s per window from `study.py time` (%d steps of each run's start, back to back, "
+                     "%d thread(s), %s), scaled to the run's window." % (
+                         res["timing"]["steps"], res["timing"]["threads"], res["timing"]["date_utc"]))
+    else:
+        lines.append("Cost: the wall time of each run's step (the machine may have been busy).")
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
 
@@ -348,18 +401,18 @@ def chart(res, path):
     axes = list(grid.flat)[:len(METRICS)]
     legend_ax = grid.flat[len(METRICS)]
     legend_ax.axis("off")
-    ref_wall = res["reference_run"]["wall_s"]
+    ref_wall = res["reference_run"]["cost_s"]
     for ax, (m, title, scale, unit) in zip(axes, METRICS):
         floor = res["noise_floor"][m] * scale
         if math.isfinite(floor):
             ax.axvspan(0, floor, color="0.88", zorder=0, label="noise floor (seeds)")
         ax.scatter([0], [ref_wall], marker="*", s=120, color="k", zorder=3, label="reference")
         for r in runs:
-            ax.scatter(r[m] * scale, r["wall_s"], color=colours[r["knob"]], zorder=3,
+            ax.scatter(r[m] * scale, r["cost_s"], color=colours[r["knob"]], zorder=3,
                        label=r["knob"])
-            ax.annotate(r["label"], (r[m] * scale, r["wall_s"]), fontsize=7,
+            ax.annotate(r["label"], (r[m] * scale, r["cost_s"]), fontsize=7,
                         xytext=(3, 3), textcoords="offset points")
-        pts = [(ref_wall, 0.0)] + [(r["wall_s"], r[m] * scale) for r in runs]
+        pts = [(ref_wall, 0.0)] + [(r["cost_s"], r[m] * scale) for r in runs]
         front = pareto(pts)
         ax.plot([pts[i][1] for i in front], [pts[i][0] for i in front], "k--", lw=0.8,
                 zorder=2, label="Pareto front")
@@ -368,7 +421,7 @@ def chart(res, path):
         ax.set_yscale("log")
         ax.grid(True, which="both", alpha=0.3)
     for ax in (grid[0][0], grid[1][0]):
-        ax.set_ylabel("wall time per window [s] (%d thread)" % res["reference_run"]["threads"])
+        ax.set_ylabel("cost: wall time per window [s] (%d thread)" % res["reference_run"]["threads"])
     handles, labels = axes[0].get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
     legend_ax.legend(uniq.values(), uniq.keys(), loc="center", fontsize=9,
@@ -392,6 +445,8 @@ def cmd_selftest(args):
     with tempfile.TemporaryDirectory() as d:
         args.plan, args.dir, args.only = "tiny", d, ""
         cmd_run(args)
+        args.steps = "200"
+        cmd_time(args)
         cmd_report(args)
         ref_end = os.path.join(d, "reference-end.h5")
         import h5py
@@ -424,13 +479,16 @@ def cmd_selftest(args):
         with open(os.path.join(d, "table.md")) as f:
             rows = [l for l in f if l.startswith("| ") and not l.startswith("| knob")]
         check(len(rows) == 3, "one table row per run (%d)" % len(rows))
+        check(all("cost_s" in r and r["cost_s"] > 0 for r in res["runs"]) and "timing" in res,
+              "the timing pass gives every run a cost")
     print("%d failed" % len(failures))
     sys.exit(1 if failures else 0)
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("action", choices=["run", "report", "selftest"])
+    p.add_argument("action", choices=["run", "time", "report", "selftest"])
+    p.add_argument("--steps", default="3000", help="time: steps per timing run (default 3000)")
     p.add_argument("--plan", choices=sorted(PLANS), default="mini")
     p.add_argument("--dir", default=None, help="output folder (default checkpoints/study-PLAN)")
     p.add_argument("--threads", default="1", help="threads of every init and step (default 1)")
@@ -439,7 +497,7 @@ def main():
     if args.dir is None:
         args.dir = os.path.join(ROOT, "checkpoints", "study-" + args.plan)
     os.chdir(ROOT)
-    {"run": cmd_run, "report": cmd_report, "selftest": cmd_selftest}[args.action](args)
+    {"run": cmd_run, "time": cmd_time, "report": cmd_report, "selftest": cmd_selftest}[args.action](args)
 
 
 if __name__ == "__main__":
