@@ -122,8 +122,10 @@ void print_text(const Summary& m, const State& s) {
   std::printf("window          %lld / %lld time steps (%.1f%%), dt %.4g s\n", static_cast<long long>(k.window_steps_done),
               static_cast<long long>(k.window_steps_total), 100.0 * m.window_fraction, k.dt_s);
   std::printf("time            %.6f s simulated, blade angle %.4f rad\n", k.time_s, s.blade.angle_rad);
-  std::printf("particles       %lld (%s, %.3g-%.3g mm)\n", static_cast<long long>(m.particles),
-              m.c.particles.shape.c_str(), m.c.particles.d_min_m * 1e3, m.c.particles.d_max_m * 1e3);
+  std::printf("particles       %lld (%s, %.3g-%.3g mm)%s\n", static_cast<long long>(m.particles),
+              m.c.particles.shape.c_str(), m.c.particles.d_min_m * 1e3, m.c.particles.d_max_m * 1e3,
+              m.c.bowl.half() ? "; half bowl (bowl.symmetry = half): their mirror images fill the other half, "
+                                "torque and tallies count both" : "");
   if (m.c.particles.superquadric()) {
     const auto& P = s.particles;
     double m_lo = INFINITY, m_hi = 0.0, b_lo = INFINITY, b_hi = 0.0, c_lo = INFINITY, c_hi = 0.0;
@@ -215,6 +217,7 @@ void print_json(const Summary& m, const State& s) {
     const ContactStats& cs = s.contact_stats;
     const double ev = static_cast<double>(std::max<std::int64_t>(1, cs.evaluated));
     o << "  \"shape\": \"" << json_escape(m.c.particles.shape) << "\",\n";
+    o << "  \"symmetry\": \"" << json_escape(m.c.bowl.symmetry) << "\",\n";
     o << "  \"shape_contacts\": {\"evaluated\": " << cs.evaluated << ", \"touching\": " << cs.touching
       << ", \"mean_iterations\": " << num(static_cast<double>(cs.fast_iterations) / ev)
       << ", \"fallbacks\": " << cs.fallbacks << ", \"fallback_rate\": " << num(static_cast<double>(cs.fallbacks) / ev)
