@@ -106,6 +106,7 @@ PLANS = {
 }
 
 BIN_M = 0.001
+COARSE_BIN_M = 0.004  # bins of 4 mm: the radial wear profile, with less sampling noise
 
 
 def log(msg):
@@ -230,8 +231,8 @@ def cmd_time(args):
 
 # ---- comparison -----------------------------------------------------------------------------
 
-def binned_power(path):
-    """Mean shear power (W) per (face, 1 mm square) bin of the blade, from the original mesh."""
+def binned_power(path, bin_m=BIN_M):
+    """Mean shear power (W) per (face, bin_m square) bin of the blade, from the original mesh."""
     import h5py
     with h5py.File(path, "r") as f:
         V = f["/blade/V_original_m"][...]
@@ -256,23 +257,30 @@ def binned_power(path):
     w = 1.0 / len(pts)
     for (u, v) in pts:
         p = a + u * (b - a) + v * (c - a)
-        cell = np.floor(p / BIN_M).astype(np.int64)
+        cell = np.floor(p / bin_m).astype(np.int64)
         keys = np.stack([face, cell[:, 0], cell[:, 1], cell[:, 2]], axis=1)
         for key, pw in zip(map(tuple, keys), P * w):
             bins[key] = bins.get(key, 0.0) + pw
     return bins, info
 
 
-def errors(path, ref_bins, ref_info, ref_end):
-    bins, info = binned_power(path)
+def field_l2(bins, ref_bins):
     keys = sorted(set(bins) | set(ref_bins))
     x = np.array([bins.get(k, 0.0) for k in keys])
     r = np.array([ref_bins.get(k, 0.0) for k in keys])
+    return float(np.linalg.norm(x - r) / np.linalg.norm(r)), x, r
+
+
+def errors(path, ref_bins, ref_info, ref_end, ref_coarse=None):
+    bins, info = binned_power(path)
+    l2, x, r = field_l2(bins, ref_bins)
+    l2_coarse = field_l2(binned_power(path, COARSE_BIN_M)[0], ref_coarse)[0] if ref_coarse else l2
     hot = int(np.argmax(r))
     diff = json.loads(wearstep("diff", "--json", path, ref_end, capture=True, ok=(0, 1)))
     tq, tq_ref = info["blade"]["mean_torque_N_m"], ref_info["blade"]["mean_torque_N_m"]
     return {
-        "shear_L2": float(np.linalg.norm(x - r) / np.linalg.norm(r)),
+        "shear_L2": l2,
+        "shear_L2_coarse": l2_coarse,
         "shear_hot": float(abs(x[hot] - r[hot]) / r[hot]),
         "torque": abs(tq - tq_ref) / abs(tq_ref),
         "bed": abs(info["bed_height_m"] - ref_info["bed_height_m"]) / ref_info["bed_height_m"],
@@ -289,6 +297,7 @@ def errors(path, ref_bins, ref_info, ref_end):
 
 
 METRICS = [("shear_L2", "shear power field, relative L2", 100, "%"),
+           ("shear_L2_coarse", "shear power on 4 mm bins, relative L2", 100, "%"),
            ("shear_hot", "hottest bin's shear power", 100, "%"),
            ("torque", "mean blade torque", 100, "%"),
            ("bed", "bed height", 100, "%"),
@@ -311,6 +320,7 @@ def cmd_report(args):
     if not os.path.exists(ref_end):
         sys.exit("study: %s missing: run `study.py run` first" % ref_end)
     ref_bins, ref_info = binned_power(ref_end)
+    ref_coarse = binned_power(ref_end, COARSE_BIN_M)[0]
     results = {"plan": args.plan, "case": plan["case"], "reference": plan["reference"],
                "reference_edge_m": plan["ref_edge_m"],
                "reference_run": {"wall_s": ref_info["provenance"]["wall_time_s"],
@@ -328,7 +338,7 @@ def cmd_report(args):
         end = os.path.join(d, name + "-end.h5")
         if not os.path.exists(end):
             continue
-        e = errors(end, ref_bins, ref_info, ref_end)
+        e = errors(end, ref_bins, ref_info, ref_end, ref_coarse)
         e.update({"name": name, "knob": knob, "label": label})
         results["runs"].append(e)
     tpath = os.path.join(d, "timing.json")
@@ -365,9 +375,9 @@ def write_table(res, path):
                  ref["mean_torque_N_m"], ref["mean_shear_power_W"], ref["bed_height_m"] * 1e3,
                  ref["alpha_m_per_W"]),
              "",
-             "| knob | setting | s per window | cost vs ref | shear L2 | hottest bin | torque "
-             "| bed | worn blade (Hausdorff) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| knob | setting | s per window | cost vs ref | shear L2, 1 mm | shear L2, 4 mm | hottest bin "
+             "| torque | bed | worn blade (Hausdorff) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["runs"]:
         cells = []
         for m, _, scale, unit in METRICS:
@@ -397,10 +407,8 @@ def chart(res, path):
     runs = [r for r in res["runs"] if r["knob"] != "noise"]
     knobs = sorted(set(r["knob"] for r in runs))
     colours = dict(zip(knobs, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
-    fig, grid = plt.subplots(2, 3, figsize=(13, 8.2), sharey=True)
+    fig, grid = plt.subplots(2, 3, figsize=(13, 8.6), sharey=True)
     axes = list(grid.flat)[:len(METRICS)]
-    legend_ax = grid.flat[len(METRICS)]
-    legend_ax.axis("off")
     ref_wall = res["reference_run"]["cost_s"]
     for ax, (m, title, scale, unit) in zip(axes, METRICS):
         floor = res["noise_floor"][m] * scale
@@ -424,11 +432,11 @@ def chart(res, path):
         ax.set_ylabel("cost: wall time per window [s] (%d thread)" % res["reference_run"]["threads"])
     handles, labels = axes[0].get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
-    legend_ax.legend(uniq.values(), uniq.keys(), loc="center", fontsize=9,
-                     title="one knob changed from the reference")
+    fig.legend(uniq.values(), uniq.keys(), loc="lower center", ncol=len(uniq), fontsize=9,
+               title="one knob changed from the reference")
     fig.suptitle("wearstep speed against accuracy, %s (reference at the finest settings; %s)" % (
         res["case"], res["reference_run"]["date_utc"][:10]), fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    fig.tight_layout(rect=(0, 0.07, 1, 0.96))
     fig.savefig(path, dpi=110)
 
 
