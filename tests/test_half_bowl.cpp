@@ -125,7 +125,7 @@ TEST_CASE("a half-bowl run follows the full run of a mirror-symmetric bed", "[ha
   const Case half_case = read_case_file(source_path("tests/cases/tiny.ini"), {"bowl.symmetry=half"});
   InitReport rep;
   State base = initialize_state(full_case, case_to_ini(full_case), nullptr, rep);
-  convert_to_half_bowl(base);
+  convert_to_half_bowl(base, 0.5 * full_case.bowl.diameter_m);
   // Above the bed, two particles that meet across the seam (A with B's mirror) and one that
   // meets its own mirror on the axis.
   double z_top = 0.0;
@@ -236,9 +236,25 @@ TEST_CASE("half bowl on the command line: same bits for any threads and split, c
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("half bowl:") && Catch::Contains("of y < 0"));
-  const State sh = read_checkpoint(fh);
-  CHECK(sh.particles.size() < 45);
-  CHECK(sh.particles.size() > 25);
+  const State sh = read_checkpoint(fh), sf = read_checkpoint(f0);
+  std::size_t upper = 0;
+  for (const Vec3& x : sf.particles.x_m) upper += x.y() >= 0.0;
+  CHECK(sh.particles.size() == upper);  // the half keeps every particle of y >= 0
+  // No particle of the half overlaps another, or a mirror, more than the full bed's deepest.
+  double deepest_full = 0.0, deepest_half = 0.0;
+  const auto& X = sf.particles.x_m;
+  for (std::size_t i = 0; i < X.size(); ++i)
+    for (std::size_t j = i + 1; j < X.size(); ++j)
+      deepest_full = std::max(deepest_full, sf.particles.radius_m[i] + sf.particles.radius_m[j] - (X[i] - X[j]).norm());
+  const auto& Y = sh.particles.x_m;
+  for (std::size_t i = 0; i < Y.size(); ++i)
+    for (std::size_t j = i; j < Y.size(); ++j) {
+      const double rs = sh.particles.radius_m[i] + sh.particles.radius_m[j];
+      if (j > i) deepest_half = std::max(deepest_half, rs - (Y[i] - Y[j]).norm());
+      deepest_half = std::max(deepest_half, rs - (Y[i] - half_turn(Y[j])).norm());
+    }
+  INFO("deepest overlap: full bed " << deepest_full << " m, half with mirrors " << deepest_half << " m");
+  CHECK(deepest_half <= deepest_full);
   REQUIRE(cli("step " + fh + " -o " + scratch("full-to-half-1.h5") + " --quiet --force").exit_code == 0);
   r = cli("fork " + a + " -o " + scratch("back.h5") + " --set bowl.symmetry=full --force");
   CHECK(r.exit_code != 0);

@@ -52,10 +52,10 @@ int cmd_fork(const std::vector<std::string>& args) {
       "prediction. A fork with no change and no seed is the same state bit for bit. The new\n"
       "file records its parent; `wearstep inspect` prints the chain back to step 0.\n\n"
       "--set bowl.symmetry=half (at a window boundary) turns a full bowl into its half y >= 0\n"
-      "with a periodic seam: the particles of y < 0 go (their mirrors stand for them), as do\n"
-      "the few at the seam whose mirror would overlap a neighbour more than the bed's deepest\n"
-      "overlap; contacts across the seam start without history. A half bowl cannot be forked\n"
-      "back to a full one.\n\nOptions");
+      "with a periodic seam: the particles of y < 0 go (their mirrors stand for them); the few\n"
+      "at the seam that a mirror would overlap more than the bed's deepest overlap move to\n"
+      "above the bed and fall back in; contacts across the seam start without history. A half\n"
+      "bowl cannot be forked back to a full one.\n\nOptions");
   opts.add_options()("help,h", po::bool_switch(&help), "show this help")(
       "output,o", po::value(&out_path), "checkpoint to write")(
       "set", po::value(&sets)->composing(), "change a case key: --set section.key=value (repeatable)")(
@@ -96,9 +96,10 @@ int cmd_fork(const std::vector<std::string>& args) {
         throw Error("--set bowl.symmetry=half: the window in progress (" +
                     std::to_string(100.0 * s.clock.window_steps_done / s.clock.window_steps_total) +
                     "% done) tallies the whole blade; fork from a checkpoint at the end of a window");
-      const HalfBowlReport r = convert_to_half_bowl(s);
+      const HalfBowlReport r = convert_to_half_bowl(s, 0.5 * after.bowl.diameter_m);
       conversion = "; half bowl: " + std::to_string(r.kept) + " particles kept, " + std::to_string(r.dropped_other_half) +
-                   " of y < 0 and " + std::to_string(r.dropped_overlap) + " at the seam dropped";
+                   " of y < 0 dropped, " + std::to_string(r.moved_overlap) +
+                   " moved from the seam to above the bed (a mirror overlapped them)";
     }
     if (!sets.empty()) {
       // The wear coefficient lives in the state once set: a new one given here replaces it; a new

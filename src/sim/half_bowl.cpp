@@ -9,7 +9,7 @@
 
 namespace wearstep {
 
-HalfBowlReport convert_to_half_bowl(State& s) {
+HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m) {
   ParticleArrays& P = s.particles;
   const std::size_t n = P.size();
   HalfBowlReport report;
@@ -20,7 +20,7 @@ HalfBowlReport convert_to_half_bowl(State& s) {
     const double gap = (P.x_m[list.i[k]] - P.x_m[list.j[k]]).norm() - P.radius_m[list.i[k]] - P.radius_m[list.j[k]];
     report.overlap_limit_m = std::max(report.overlap_limit_m, -gap);
   }
-  std::vector<std::uint8_t> keep(n, 0);
+  std::vector<std::uint8_t> keep(n, 0), moved(n, 0);
   for (std::size_t p = 0; p < n; ++p) keep[p] = P.x_m[p].y() >= 0.0 ? 1 : 0;
   report.dropped_other_half = n - static_cast<std::size_t>(std::count(keep.begin(), keep.end(), 1));
   // Mirrors across the seam: with the kept particles only, list the image pairs; drop the higher
@@ -39,12 +39,43 @@ HalfBowlReport convert_to_half_bowl(State& s) {
     for (std::size_t k = 0; k < list.size(); ++k) {
       if (!list.image[k]) continue;
       const std::size_t a = from[list.i[k]], b = from[list.j[k]];
-      if (!keep[a] || !keep[b]) continue;
+      if (moved[a] || moved[b]) continue;
       const double gap = (P.x_m[a] - half_turn(P.x_m[b])).norm() - P.radius_m[a] - P.radius_m[b];
       if (-gap > report.overlap_limit_m) {
-        keep[b] = 0;
-        ++report.dropped_overlap;
+        moved[b] = 1;
+        ++report.moved_overlap;
       }
+    }
+  }
+  // The particles that overlap a mirror keep their place in the count: they go to free sites
+  // above the bed (a square lattice of spacing 1.1 d_max in the half disc), at rest, and fall
+  // onto it in the first moments of the next window.
+  if (report.moved_overlap > 0) {
+    double z_top = 0.0, r_max = 0.0;
+    for (std::size_t p = 0; p < n; ++p)
+      if (keep[p]) {
+        z_top = std::max(z_top, P.x_m[p].z());
+        r_max = std::max(r_max, P.radius_m[p]);
+      }
+    const double spacing = 2.2 * r_max, reach = bowl_radius_m - 1.5 * r_max;
+    std::vector<Vec3> sites;
+    const long half = static_cast<long>(std::floor(reach / spacing));
+    for (long layer = 0; sites.size() < report.moved_overlap; ++layer) {
+      for (long iy = 1; iy <= half; ++iy)
+        for (long ix = -half; ix <= half; ++ix) {
+          const double sx = static_cast<double>(ix) * spacing, sy = static_cast<double>(iy) * spacing;
+          if (std::hypot(sx, sy) <= reach) sites.emplace_back(sx, sy, z_top + 2.0 * r_max + static_cast<double>(layer) * spacing);
+        }
+      if (layer > 1000) throw Error("half bowl: no room above the bed for the particles moved off the seam");
+    }
+    std::size_t next = 0;
+    for (std::size_t p = 0; p < n; ++p) {
+      if (!moved[p]) continue;
+      P.x_m[p] = sites[next++];
+      P.v_m_s[p].setZero();
+      P.omega_rad_s[p].setZero();
+      P.force_N[p].setZero();
+      P.torque_N_m[p].setZero();
     }
   }
   std::vector<std::int64_t> new_id(n, -1);
@@ -73,8 +104,9 @@ HalfBowlReport convert_to_half_bowl(State& s) {
   const PairHistory& H = s.pair_history;
   PairHistory h2;
   for (std::size_t k = 0; k < H.size(); ++k) {
-    const std::int64_t a = new_id[static_cast<std::size_t>(H.id_a[k])], b = new_id[static_cast<std::size_t>(H.id_b[k])];
-    if (a < 0 || b < 0) continue;
+    const auto pa = static_cast<std::size_t>(H.id_a[k]), pb = static_cast<std::size_t>(H.id_b[k]);
+    const std::int64_t a = new_id[pa], b = new_id[pb];
+    if (a < 0 || b < 0 || moved[pa] || moved[pb]) continue;
     h2.id_a.push_back(a);
     h2.id_b.push_back(b);
     h2.xi_m.push_back(H.xi_m[k]);
@@ -87,7 +119,7 @@ HalfBowlReport convert_to_half_bowl(State& s) {
   WallHistory w2;
   for (std::size_t k = 0; k < W.size(); ++k) {
     const std::int64_t p = new_id[static_cast<std::size_t>(W.particle_id[k])];
-    if (p < 0) continue;
+    if (p < 0 || moved[static_cast<std::size_t>(W.particle_id[k])]) continue;
     w2.particle_id.push_back(p);
     w2.wall.push_back(W.wall[k]);
     w2.triangle.push_back(W.triangle[k]);
