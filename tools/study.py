@@ -75,7 +75,7 @@ PLANS = {
         "case": "cases/mini.ini",
         "ref_edge_m": 0.0005,
         "reference": {"time.window_revolutions": "2"},
-        "seeds": [1],
+        "seeds": [1, 2],
         "runs": [
             ("half bowl", "half", {"bowl.symmetry": "half"}, None),
         ],
