@@ -22,8 +22,8 @@ scaled to its window (a long study shares the machine with other work; the timin
   torque      relative error of the window's mean blade torque.
   bed         relative error of the bed height at the end of the window.
   hausdorff   symmetric Hausdorff distance of the worn blade to the reference's worn blade
-              (`wearstep diff`, CGAL), in um. All runs use the reference's calibrated alpha, so
-              wear depths compare directly.
+              (`wearstep diff`, CGAL), in um. All runs use the reference's calibrated alpha
+              (scaled by the triangle-area ratio on another mesh), so wear depths compare.
 
 The noise floor is the same set of errors for the reference forked with other seeds
 (`wearstep fork --seed`): a setting differs from the reference only where its error is above
@@ -186,7 +186,10 @@ def cmd_run(args):
         if name != "reference":
             if alpha is None:
                 sys.exit("study: the reference must run first (its alpha is every run's alpha)")
-            fork_sets["wear.alpha_m_per_W"] = repr(alpha)
+            # W_E = alpha S_E with S_E the power of a whole triangle: a mesh with triangles k times
+            # larger in area collects k times the power per triangle, so the same wear depth
+            # needs alpha / k. Runs on another mesh scale the reference's alpha by the area ratio.
+            fork_sets["wear.alpha_m_per_W"] = repr(alpha * (plan["ref_edge_m"] / edge) ** 2)
         extra = ["--seed", seed] if seed is not None else []
         wearstep("fork", base, "-o", start, *sets(fork_sets), *extra, "--force", capture=True)
         log("[%d/%d] step %s (%s %s), %.0f min so far" % (i + 1, len(runs), name, knob, label,
