@@ -80,6 +80,19 @@ PLANS = {
             ("half bowl", "half", {"bowl.symmetry": "half"}, None),
         ],
     },
+    # Super-quadric contact tolerance on mini-sq, short windows (a 2-revolution super-quadric
+    # window takes ~40 min here): the start is the benchmark's (settled 0.15 s, 0.13 s of it
+    # as bounding spheres, then 0.12 revolution).
+    "mini-sq": {
+        "case": "cases/mini-sq.ini",
+        "ref_edge_m": 0.0005,
+        "reference": {"time.window_revolutions": "0.1"},
+        "seeds": [1],
+        "runs": [
+            ("sq tolerance", "1e-6", {"superquadric.tolerance": "1e-6"}, None),
+            ("sq tolerance", "1e-3", {"superquadric.tolerance": "1e-3"}, None),
+        ],
+    },
     # A smoke test of the tool itself (tests/test_study.sh): seconds, not evidence.
     "tiny": {
         "case": "tests/cases/tiny.ini",
@@ -374,7 +387,8 @@ def write_table(res, path):
     lines = ["Reference: %s with %s, edge %g mm: %.4g s per window on %d thread(s); mean torque "
              "%.4g N m, mean shear power %.4g W, bed %.2f mm, alpha %.3g m/W." % (
                  res["case"], ", ".join("%s = %s" % kv for kv in res["reference"].items()),
-                 res["reference_edge_m"] * 1e3, ref["cost_s"], ref["threads"],
+                 res["reference_edge_m"] * 1e3, ref["cost_s"],
+                 res["timing"]["threads"] if "timing" in res else ref["threads"],
                  ref["mean_torque_N_m"], ref["mean_shear_power_W"], ref["bed_height_m"] * 1e3,
                  ref["alpha_m_per_W"]),
              "",
@@ -432,7 +446,8 @@ def chart(res, path):
         ax.set_yscale("log")
         ax.grid(True, which="both", alpha=0.3)
     for ax in (grid[0][0], grid[1][0]):
-        ax.set_ylabel("cost: wall time per window [s] (%d thread)" % res["reference_run"]["threads"])
+        ax.set_ylabel("cost: wall time per window [s] (%d thread)" % (
+            res["timing"]["threads"] if "timing" in res else res["reference_run"]["threads"]))
     handles, labels = axes[0].get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
     fig.legend(uniq.values(), uniq.keys(), loc="lower center", ncol=len(uniq), fontsize=9,
