@@ -91,6 +91,10 @@ PLANS = {
         "runs": [
             ("sq tolerance", "1e-6", {"superquadric.tolerance": "1e-6"}, None),
             ("sq tolerance", "1e-3", {"superquadric.tolerance": "1e-3"}, None),
+            # The same case with spheres of the same diameters (equivalent-volume diameters of
+            # the super-quadrics), settled and warmed up as the super-quadric start was.
+            ("shape", "spheres", {}, None, ["particles.shape=sphere", "time.settle_s=0.15",
+                                            "time.proxy_settle_s=0", "time.warmup_revolutions=0.12"]),
         ],
     },
     # A smoke test of the tool itself (tests/test_study.sh): seconds, not evidence.
@@ -155,21 +159,30 @@ def run_name(knob, label):
     return (knob + "-" + label).replace("/", "").replace(" ", "").replace(".", "p")
 
 
-def base_path(d, edge_m):
-    return os.path.join(d, "base-edge%gum.h5" % (edge_m * 1e6))
+def base_path(d, edge_m, init_sets=()):
+    tag = "".join("-%s%s" % (x.split("=")[0].split(".")[-1], x.split("=")[1].replace(".", "p"))
+                  for x in init_sets)
+    return os.path.join(d, "base-edge%gum%s.h5" % (edge_m * 1e6, tag))
 
 
 def plan_runs(plan):
-    """(name, knob, label, settings, edge) for every run, reference and seeds first."""
+    """(name, knob, label, settings, edge, seed) for every run, reference and seeds first.
+    A plan's run is (knob, label, fork settings, blade edge or None[, init settings]): init
+    settings (e.g. another particle shape) make the run start from its own bed."""
     ref = dict(plan["reference"])
     runs = [("reference", "reference", "", ref, plan["ref_edge_m"], None)]
     for s in plan["seeds"]:
         runs.append(("seed%d" % s, "noise", "seed %d" % s, ref, plan["ref_edge_m"], s))
-    for knob, label, change, edge in plan["runs"]:
+    for entry in plan["runs"]:
+        knob, label, change, edge = entry[:4]
         st = dict(ref)
         st.update(change)
         runs.append((run_name(knob, label), knob, label, st, edge or plan["ref_edge_m"], None))
+        INIT_SETS[runs[-1][0]] = tuple(entry[4]) if len(entry) > 4 else ()
     return runs
+
+
+INIT_SETS = {}  # run name -> init settings of its own bed (filled by plan_runs)
 
 
 def cmd_run(args):
@@ -189,10 +202,12 @@ def cmd_run(args):
             if name == "reference":
                 alpha = inspect(end)["wear"]["alpha_m_per_W"]
             continue
-        base = base_path(d, edge)
+        init_sets = INIT_SETS.get(name, ())
+        base = base_path(d, edge, init_sets)
         if not os.path.exists(base):
-            log("init %s (edge %g mm)" % (base, edge * 1e3))
+            log("init %s (edge %g mm%s)" % (base, edge * 1e3, "".join(", " + x for x in init_sets)))
             wearstep("init", plan["case"], "-o", base, "--set", "blade.edge_length_m=%g" % edge,
+                     *[a for x in init_sets for a in ("--set", x)],
                      "--threads", args.threads, "--quiet", "--force")
         start = os.path.join(d, name + "-start.h5")
         fork_sets = dict(st)
