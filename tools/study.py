@@ -85,6 +85,8 @@ PLANS = {
     # as bounding spheres, then 0.12 revolution).
     "mini-sq": {
         "case": "cases/mini-sq.ini",
+        # As the benchmark's mini-sq start (tools/bench.sh; may be copied in as base-edge500um.h5).
+        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12"],
         "ref_edge_m": 0.0005,
         "reference": {"time.window_revolutions": "0.1"},
         "seeds": [1],
@@ -112,6 +114,9 @@ PLANS = {
     # cheapest settings) is what a few hours allow.
     "case3": {
         "case": "cases/case3.ini",
+        # As the benchmark's case-3 sphere start (tools/bench.sh), which may be copied in as
+        # base-edge500um.h5 to save the ~35 min init.
+        "base_init": ["particles.shape=sphere", "time.settle_s=0.15", "time.warmup_revolutions=0.1"],
         "ref_edge_m": 0.0005,
         "reference": {"time.steps_per_collision": "20", "time.window_revolutions": "0.5"},
         "seeds": [1],
@@ -206,8 +211,10 @@ def cmd_run(args):
         base = base_path(d, edge, init_sets)
         if not os.path.exists(base):
             log("init %s (edge %g mm%s)" % (base, edge * 1e3, "".join(", " + x for x in init_sets)))
+            # The plan's own init settings (how its shared start is made), then the run's.
+            all_sets = list(plan.get("base_init", ())) + list(init_sets)
             wearstep("init", plan["case"], "-o", base, "--set", "blade.edge_length_m=%g" % edge,
-                     *[a for x in init_sets for a in ("--set", x)],
+                     *[a for x in all_sets for a in ("--set", x)],
                      "--threads", args.threads, "--quiet", "--force")
         start = os.path.join(d, name + "-start.h5")
         fork_sets = dict(st)
