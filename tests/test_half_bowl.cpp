@@ -99,12 +99,8 @@ State mirror_full(const State& half, double swirl_rad_s) {
   }
   for (std::size_t p = 0; p < m; ++p) {
     const std::size_t q = p + m;
+    P.copy_row(q, p);
     P.id[q] = static_cast<std::int64_t>(q);
-    P.radius_m[q] = P.radius_m[p];
-    P.mass_kg[q] = P.mass_kg[p];
-    P.inertia_kg_m2[q] = P.inertia_kg_m2[p];
-    P.shape[q] = P.shape[p];
-    P.orientation[q] = P.orientation[p];
     P.x_m[q] = half_turn(P.x_m[p]);
     P.v_m_s[q] = half_turn(P.v_m_s[p]);
     P.omega_rad_s[q] = half_turn(P.omega_rad_s[p]);

@@ -186,18 +186,8 @@ void Engine::compute_pair_forces_impl() {
 
 void Engine::apply_image_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
                                   const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
-  const auto& P = s_.particles;
-  ContactInput in;
-  in.overlap_m = overlap_m;
-  in.normal = n;
-  in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) -
-                 point_velocity(arm_b, half_turn(v_pred_[b]), half_turn(w_pred_[b]));
-  in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_a) - point_velocity(arm_b, half_turn(P.v_m_s[b]), w_half_b);
-  in.xi_m = pair_xi_[k];
-  in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
-  const ContactOutput out = linear_spring_dashpot(scene_.particle_law, in, scene_.dt_s);
-  pair_xi_[k] = out.xi_m;
-  pair_active_[k] = 1;
+  const ContactOutput out = pair_law(k, a, b, overlap_m, n, arm_a, arm_b, w_half_a, half_turn(v_pred_[b]),
+                                     half_turn(w_pred_[b]), half_turn(s_.particles.v_m_s[b]), w_half_b);
   const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
   contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
   contribution_on_[ei] = 1;
@@ -403,6 +393,7 @@ void Engine::step(double blade_angle_after_rad) {
   auto& P = s_.particles;
   const double dt = scene_.dt_s, half = 0.5 * dt;
   double max_disp2 = 0.0;
+  const bool seam = scene_.half_bowl;
   int crossed = 0;
   // Half kick, drift, and the predicted end-of-step velocities for the dashpots (second order).
 #pragma omp parallel for schedule(static) reduction(max : max_disp2, crossed)
@@ -415,9 +406,9 @@ void Engine::step(double blade_angle_after_rad) {
     v_pred_[p] = P.v_m_s[p] + half * a;
     w_pred_[p] = P.omega_rad_s[p] + half * alpha;
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
-    crossed = std::max(crossed, static_cast<int>(P.x_m[p].y() < 0.0));
+    if (seam && P.x_m[p].y() < 0.0) crossed = 1;
   }
-  if (crossed && scene_.half_bowl) wrap_across_seam();
+  if (crossed) wrap_across_seam();
   s_.blade.angle_rad = blade_angle_after_rad;
   if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
   compute_pair_forces();

@@ -83,17 +83,8 @@ HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m) {
   for (std::size_t p = 0; p < n; ++p) {
     if (!keep[p]) continue;
     new_id[p] = static_cast<std::int64_t>(m);
+    P.copy_row(m, p);
     P.id[m] = static_cast<std::int64_t>(m);
-    P.radius_m[m] = P.radius_m[p];
-    P.mass_kg[m] = P.mass_kg[p];
-    P.inertia_kg_m2[m] = P.inertia_kg_m2[p];
-    P.shape[m] = P.shape[p];
-    P.orientation[m] = P.orientation[p];
-    P.x_m[m] = P.x_m[p];
-    P.v_m_s[m] = P.v_m_s[p];
-    P.omega_rad_s[m] = P.omega_rad_s[p];
-    P.force_N[m] = P.force_N[p];
-    P.torque_N_m[m] = P.torque_N_m[p];
     ++m;
   }
   if (m == 0) throw Error("the half bowl would hold no particles");

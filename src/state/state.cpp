@@ -16,6 +16,20 @@ void ParticleArrays::resize(std::size_t n) {
   torque_N_m.resize(n, Vec3::Zero());
 }
 
+void ParticleArrays::copy_row(std::size_t to, std::size_t from) {
+  id[to] = id[from];
+  radius_m[to] = radius_m[from];
+  mass_kg[to] = mass_kg[from];
+  inertia_kg_m2[to] = inertia_kg_m2[from];
+  shape[to] = shape[from];
+  orientation[to] = orientation[from];
+  x_m[to] = x_m[from];
+  v_m_s[to] = v_m_s[from];
+  omega_rad_s[to] = omega_rad_s[from];
+  force_N[to] = force_N[from];
+  torque_N_m[to] = torque_N_m[from];
+}
+
 void Tally::resize(std::size_t n) {
   shear_energy_J.assign(n, 0.0);
   slip_energy_J.assign(n, 0.0);

@@ -619,12 +619,11 @@ MeshThickness min_mesh_thickness(const MatrixX3d& X, const MatrixX3i& F) {
   MeshThickness out;
   out.thickness_m = infinity;
   if (X.rows() == 0 || F.rows() == 0) return out;
+  // Area-weighted vertex normals (their length does not matter: only the direction is used).
+  const std::vector<Vec3> av = area_vectors(X, F);
   MatrixX3d normal = MatrixX3d::Zero(X.rows(), 3);
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const Vec3 a = row(X, F(f, 0)), b = row(X, F(f, 1)), c = row(X, F(f, 2));
-    const Vec3 n2 = (b - a).cross(c - a);  // twice the area times the unit normal
-    for (int k = 0; k < 3; ++k) normal.row(F(f, k)) += n2.transpose();
-  }
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) normal.row(F(f, k)) += av[static_cast<std::size_t>(f)].transpose();
   const TriangleGrid grid = build_triangle_grid(X, F);
   const double t_min = 1e-6 * grid.cell_m;
   for (Eigen::Index i = 0; i < X.rows(); ++i) {

@@ -62,6 +62,11 @@ class Engine {
   // torques for the reduction. w_half_*: the half-step angular velocities (spring stretch).
   inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
                              const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
+  // The law of pair k with b's kinematics given (b's own, or its image's): updates the spring
+  // and marks the pair touching; the caller stores the contributions.
+  inline ContactOutput pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
+                                const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& v_pred_b,
+                                const Vec3& w_pred_b, const Vec3& v_b, const Vec3& w_half_b);
   // Half bowl: pair k = (a, image of b) touching; n, arm_b and w_half_b are in the image's
   // frame (b's kinematics turned by the half turn). The force on b is the half turn of the
   // reaction on its image; a particle touching its own image (a == b) takes the force once.
@@ -132,19 +137,27 @@ class Engine {
   EngineCounters counters_;
 };
 
-inline void Engine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                                   const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
+inline ContactOutput Engine::pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
+                                      const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& v_pred_b,
+                                      const Vec3& w_pred_b, const Vec3& v_b, const Vec3& w_half_b) {
   const auto& P = s_.particles;
   ContactInput in;
   in.overlap_m = overlap_m;
   in.normal = n;
-  in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) - point_velocity(arm_b, v_pred_[b], w_pred_[b]);
-  in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_a) - point_velocity(arm_b, P.v_m_s[b], w_half_b);
+  in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) - point_velocity(arm_b, v_pred_b, w_pred_b);
+  in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_a) - point_velocity(arm_b, v_b, w_half_b);
   in.xi_m = pair_xi_[k];
   in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
   const ContactOutput out = linear_spring_dashpot(scene_.particle_law, in, scene_.dt_s);
   pair_xi_[k] = out.xi_m;
   pair_active_[k] = 1;
+  return out;
+}
+
+inline void Engine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
+                                   const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
+  const ContactOutput out =
+      pair_law(k, a, b, overlap_m, n, arm_a, arm_b, w_half_a, v_pred_[b], w_pred_[b], s_.particles.v_m_s[b], w_half_b);
   const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
   contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
   contribution_[ej] = Contribution{-out.force_N, arm_b.cross(Vec3(-out.force_N))};

@@ -31,6 +31,8 @@ struct ParticleArrays {
 
   std::size_t size() const { return id.size(); }
   void resize(std::size_t n);
+  // Row `from` (every array) copied onto row `to`.
+  void copy_row(std::size_t to, std::size_t from);
 };
 
 // The shape and orientation of particle i as the contact code takes them.
