@@ -226,12 +226,6 @@ SphereMeshContacts::SphereMeshContacts(const MatrixX3d& V_m, const MatrixX3i& F,
   }
 }
 
-bool SphereMeshContacts::may_touch(const Vec3& centre_m, double radius_m) const {
-  for (int k = 0; k < 3; ++k)
-    if (!(centre_m[k] > mesh_lo_[k] - radius_m && centre_m[k] < mesh_hi_[k] + radius_m)) return false;
-  return true;
-}
-
 std::size_t SphereMeshContacts::cell_of(const Vec3& centre_m) const {
   return (static_cast<std::size_t>(cell_index(centre_m.z(), 2)) * ny_ + static_cast<std::size_t>(cell_index(centre_m.y(), 1))) *
              nx_ +

@@ -52,6 +52,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
       throw Error("half bowl: the scene has no triangle pairing for the blade");
     wrapped_.assign(n_, 0);
   }
+  if (!sq_) kin_.resize(n_);
 
   rebuild_neighbours();
   // Pair histories: both lists are sorted by (a, b, image); walk them together.
@@ -131,75 +132,105 @@ void Engine::rebuild_neighbours() {
   // Contributions are written before they are read (touching pairs only): size them only.
   contribution_.resize(2 * m);
   contribution_on_.assign(2 * m, 0);
+  const auto& P = s_.particles;
+  pair_dashpots_.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const double ma = P.mass_kg[pairs_.i[k]], mb = P.mass_kg[pairs_.j[k]];
+    pair_dashpots_[k] = dashpots(scene_.particle_law, ma * mb / (ma + mb));
+  }
+  if (!sq_) plan_sphere_ranges();
   x_at_build_ = s_.particles.x_m;
   ++counters_.neighbour_rebuilds;
 }
 
-void Engine::compute_pair_forces() {
+void Engine::plan_sphere_ranges() {
+  // One range per thread, cut where the work (incidence entries, plus a few entries' worth per
+  // particle for the walls) is shared evenly. The cuts only decide who computes what: every
+  // contribution and every sum is the same for any cuts.
+  const auto n_ranges = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+  constexpr std::int64_t per_particle = 4;
+  const auto work = [&](std::size_t p) { return std::int64_t{incidence_.start[p]} + per_particle * static_cast<std::int64_t>(p); };
+  const std::int64_t total = work(n_);
+  range_start_.assign(n_ranges + 1, n_);
+  range_start_[0] = 0;
+  std::size_t p = 0;
+  for (std::size_t r = 1; r < n_ranges; ++r) {
+    const std::int64_t target = total * static_cast<std::int64_t>(r) / static_cast<std::int64_t>(n_ranges);
+    while (p < n_ && work(p) < target) ++p;
+    range_start_[r] = p;
+  }
+  const std::size_t m = pairs_.size();
+  if (m >= (std::size_t{1} << 30)) throw Error("too many particle pairs in the neighbour list (over 2^30)");
+  crossing_.clear();
+  entry_code_.resize(2 * m);
+  std::size_t r_i = 0;  // range of pairs_.i[k] (non-decreasing in k)
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto a = static_cast<std::size_t>(pairs_.i[k]), b = static_cast<std::size_t>(pairs_.j[k]);
+    while (a >= range_start_[r_i + 1]) ++r_i;
+    const bool inside = b < range_start_[r_i + 1];
+    if (!inside) crossing_.push_back(static_cast<std::int32_t>(k));
+    const auto code = static_cast<std::int32_t>(2 * k);
+    entry_code_[static_cast<std::size_t>(incidence_.slot_i[k])] = inside ? code + 1 : code;
+    entry_code_[static_cast<std::size_t>(incidence_.slot_j[k])] = code;
+  }
+}
+
+void Engine::compute_forces(double angle_rad) {
   if (scene_.half_bowl)
-    compute_pair_forces_impl<true>();
+    compute_forces_impl<true>(angle_rad);
   else
-    compute_pair_forces_impl<false>();
+    compute_forces_impl<false>(angle_rad);
 }
 
 // Seam: the half bowl's image pairs exist (a separate instance, so the full bowl's loop carries
 // no test of the image flag).
 template <bool Seam>
-void Engine::compute_pair_forces_impl() {
-  const auto& P = s_.particles;
-  const std::size_t m = pairs_.size();
-  std::int64_t touching = 0;
-  double max_overlap = counters_.max_overlap_particle_m;
-#pragma omp parallel for schedule(static) reduction(+ : touching) reduction(max : max_overlap)
-  for (std::size_t k = 0; k < m; ++k) {
-    const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
-    const bool image = Seam && pairs_.image[k] != 0;
-    Vec3 d;
-    if constexpr (Seam)
-      d = P.x_m[a] - (image ? half_turn(P.x_m[b]) : P.x_m[b]);
-    else
-      d = P.x_m[a] - P.x_m[b];
-    const double r_sum = P.radius_m[a] + P.radius_m[b];
-    const double dist2 = d.squaredNorm();
-    if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
-      if (pair_active_[k]) deactivate_pair(k);
-      continue;
+inline bool Engine::evaluate_pair(std::size_t k, PairEval& ev) {
+  const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
+  const Kinematics& A = kin_[static_cast<std::size_t>(a)];
+  const Kinematics& B = kin_[static_cast<std::size_t>(b)];
+  const bool image = Seam && pairs_.image[k] != 0;
+  Vec3 d;
+  if constexpr (Seam)
+    d = A.x_m - (image ? half_turn(B.x_m) : B.x_m);
+  else
+    d = A.x_m - B.x_m;
+  const double r_sum = A.radius_m + B.radius_m;
+  const double dist2 = d.squaredNorm();
+  if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
+    if (pair_active_[k]) {
+      pair_active_[k] = 0;
+      pair_xi_[k].setZero();
     }
-    ++touching;
-    const double dist = std::sqrt(dist2);
-    const Vec3 n = d / dist;  // from b towards a
-    const double overlap = r_sum - dist;
-    max_overlap = std::max(max_overlap, overlap);
-    // The sphere's contact point sits in the middle of the overlap.
-    const Vec3 arm_a = -(P.radius_m[a] - 0.5 * overlap) * n, arm_b = (P.radius_m[b] - 0.5 * overlap) * n;
-    if constexpr (Seam) {
-      if (image) {
-        apply_image_pair_law(k, a, b, overlap, n, arm_a, arm_b, P.omega_rad_s[a], half_turn(P.omega_rad_s[b]));
-        continue;
-      }
+    return false;
+  }
+  const double dist = std::sqrt(dist2);
+  const Vec3 n = d / dist;  // from b towards a
+  const double overlap = r_sum - dist;
+  ev.overlap_m = overlap;
+  // The sphere's contact point sits in the middle of the overlap.
+  const Vec3 arm_a = -(A.radius_m - 0.5 * overlap) * n, arm_b = (B.radius_m - 0.5 * overlap) * n;
+  if constexpr (Seam) {
+    if (image) {
+      // Pair (a, image of b): n, arm_b and b's kinematics in the image's frame. The force on b
+      // is the half turn of the reaction on its image; a particle touching its own image takes
+      // the force once (the full bowl gives the mirror the mirrored force, no second force on a).
+      const ContactOutput out =
+          pair_law(k, overlap, n, arm_a, arm_b, A.v_pred_m_s, A.w_pred_rad_s, A.v_m_s, A.omega_rad_s,
+                   half_turn(B.v_pred_m_s), half_turn(B.w_pred_rad_s), half_turn(B.v_m_s), half_turn(B.omega_rad_s));
+      ev.on_a = Contribution{out.force_N, arm_a.cross(out.force_N)};
+      ev.b_gets = a != b;
+      const Vec3 reaction = -out.force_N;
+      if (ev.b_gets) ev.on_b = Contribution{half_turn(reaction), half_turn(arm_b.cross(reaction))};
+      return true;
     }
-    apply_pair_law(k, a, b, overlap, n, arm_a, arm_b, P.omega_rad_s[a], P.omega_rad_s[b]);
   }
-  counters_.pair_contacts += touching;
-  counters_.max_overlap_particle_m = max_overlap;
-}
-
-void Engine::apply_image_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                                  const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
-  const ContactOutput out = pair_law(k, a, b, overlap_m, n, arm_a, arm_b, w_half_a, half_turn(v_pred_[b]),
-                                     half_turn(w_pred_[b]), half_turn(s_.particles.v_m_s[b]), w_half_b);
-  const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
-  contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
-  contribution_on_[ei] = 1;
-  if (a == b) {
-    // The image is this particle's mirror: the full bowl gives the mirror the mirrored force,
-    // which is no second force on a.
-    contribution_on_[ej] = 0;
-    return;
-  }
-  const Vec3 reaction = -out.force_N;
-  contribution_[ej] = Contribution{half_turn(reaction), half_turn(arm_b.cross(reaction))};
-  contribution_on_[ej] = 1;
+  const ContactOutput out = pair_law(k, overlap, n, arm_a, arm_b, A.v_pred_m_s, A.w_pred_rad_s, A.v_m_s, A.omega_rad_s,
+                                     B.v_pred_m_s, B.w_pred_rad_s, B.v_m_s, B.omega_rad_s);
+  ev.on_a = Contribution{out.force_N, arm_a.cross(out.force_N)};
+  ev.on_b = Contribution{-out.force_N, arm_b.cross(Vec3(-out.force_N))};
+  ev.b_gets = true;
+  return true;
 }
 
 void Engine::wrap_across_seam() {
@@ -212,6 +243,7 @@ void Engine::wrap_across_seam() {
     for (Vec3* v : {&P.x_m[p], &P.v_m_s[p], &P.omega_rad_s[p], &P.force_N[p], &P.torque_N_m[p], &v_pred_[p],
                     &w_pred_[p], &x_at_build_[p], &xi_floor_[p], &xi_cyl_[p]})
       *v = half_turn(*v);
+    pack_kinematics(p);
     // Blade springs: the mirrored particle touches the mirrored triangle (blade frame).
     for (int c = 0; c < slot_count_[cur][p]; ++c) {
       BladeSlot& sl = slot_[cur][p * max_blade_contacts_per_particle + c];
@@ -248,85 +280,186 @@ void Engine::wrap_across_seam() {
   }
 }
 
-void Engine::compute_particle_forces(double angle_rad) {
+template <bool Seam>
+void Engine::compute_forces_impl(double angle_rad) {
   const BladePose pose = BladePose::at(angle_rad);
+  const auto& P = s_.particles;
+  const int old = cur_, nxt = 1 - cur_;
+  const std::size_t n_cross = crossing_.size();
+  const int n_ranges = static_cast<int>(range_start_.size()) - 1;
+  std::int64_t touching = 0, wall_count = 0, blade_count = 0;
+  int too_many_blade_contacts = 0;
+  double max_overlap = counters_.max_overlap_particle_m, max_wall_overlap = counters_.max_overlap_wall_m;
+  // Each particle sums gravity, then its pair contributions in incidence order (increasing
+  // partner), then floor, cylinder and blade: a fixed order whatever the thread count or the
+  // ranges (the j side holds -F, and f + (-F) is f - F exactly).
+#pragma omp parallel reduction(+ : touching, wall_count, blade_count) \
+    reduction(max : too_many_blade_contacts, max_overlap, max_wall_overlap)
+  {
+    // Pairs across ranges first, both contributions kept.
+#pragma omp for schedule(static)
+    for (std::size_t c = 0; c < n_cross; ++c) {
+      const auto k = static_cast<std::size_t>(crossing_[c]);
+      const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
+      PairEval ev;
+      if (evaluate_pair<Seam>(k, ev)) {
+        ++touching;
+        max_overlap = std::max(max_overlap, ev.overlap_m);
+        contribution_[ei] = ev.on_a;
+        contribution_[ej] = ev.on_b;
+        contribution_on_[ei] = 1;
+        contribution_on_[ej] = ev.b_gets ? 1 : 0;
+      } else {
+        contribution_on_[ei] = 0;
+        contribution_on_[ej] = 0;
+      }
+    }
+    // (implicit barrier) Then each range in order; any team size walks all ranges.
+    WallTally wt;
+    wt.max_wall_overlap_m = max_wall_overlap;
+    for (int r = omp_get_thread_num(); r < n_ranges; r += omp_get_num_threads()) {
+      const std::size_t p_end = range_start_[static_cast<std::size_t>(r) + 1];
+      for (std::size_t p = range_start_[static_cast<std::size_t>(r)]; p < p_end; ++p) {
+        // A partner's data is usually first needed here (partners above p have not been
+        // visited): ask for the partners of a particle a few places ahead now, so the loads
+        // overlap instead of stalling one by one. Prefetches change no result.
+        if (p + prefetch_ahead < p_end) prefetch_partners(p + prefetch_ahead);
+        Vec3 f = P.mass_kg[p] * scene_.gravity_m_s2;
+        Vec3 t = Vec3::Zero();
+        const std::int32_t end = incidence_.start[p + 1];
+        for (std::int32_t e = incidence_.start[p]; e < end; ++e) {
+          const std::int32_t code = entry_code_[static_cast<std::size_t>(e)];
+          if (code & 1) {
+            // Pair (p, q) inside the range, reached first here: q's part is kept for q.
+            const auto k = static_cast<std::size_t>(code >> 1);
+            const std::int32_t ej = incidence_.slot_j[k];
+            PairEval ev;
+            if (evaluate_pair<Seam>(k, ev)) {
+              ++touching;
+              max_overlap = std::max(max_overlap, ev.overlap_m);
+              f += ev.on_a.force_N;
+              t += ev.on_a.torque_N_m;
+              contribution_[ej] = ev.on_b;
+              contribution_on_[ej] = ev.b_gets ? 1 : 0;
+            } else {
+              contribution_on_[ej] = 0;
+            }
+          } else if (contribution_on_[e]) {
+            f += contribution_[e].force_N;
+            t += contribution_[e].torque_N_m;
+          }
+        }
+        sphere_wall_forces(p, pose, old, nxt, f, t, wt);
+        f_new_[p] = f;
+        t_new_[p] = t;
+      }
+    }
+    wall_count += wt.wall;
+    blade_count += wt.blade;
+    too_many_blade_contacts = std::max(too_many_blade_contacts, wt.too_many_blade_contacts);
+    max_wall_overlap = std::max(max_wall_overlap, wt.max_wall_overlap_m);
+  }
+  counters_.pair_contacts += touching;
+  counters_.max_overlap_particle_m = max_overlap;
+  finish_particle_forces(nxt, too_many_blade_contacts != 0, max_wall_overlap, wall_count, blade_count);
+}
+
+namespace {
+// A read prefetch that the optimiser keeps (GCC 12 deletes a loop of __builtin_prefetch calls
+// as having no effect).
+inline void prefetch_line(const void* address) {
+#if defined(__x86_64__) || defined(__i386__)
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(address)));
+#else
+  __builtin_prefetch(address);
+#endif
+}
+}  // namespace
+
+inline void Engine::prefetch_partners(std::size_t p) const {
+  const std::int32_t end = incidence_.start[p + 1];
+  for (std::int32_t e = incidence_.start[p]; e < end; ++e) {
+    const std::int32_t code = entry_code_[static_cast<std::size_t>(e)];
+    if (!(code & 1)) continue;
+    const auto k = static_cast<std::size_t>(code >> 1);
+    const char* line = reinterpret_cast<const char*>(&kin_[static_cast<std::size_t>(pairs_.j[k])]);
+    prefetch_line(line);
+    prefetch_line(line + 64);
+    // The spring, the dashpots and the partner's kept contribution matter only if the pair
+    // touches: guess from the last step.
+    if (pair_active_[k]) {
+      prefetch_line(&pair_xi_[k]);
+      prefetch_line(&pair_dashpots_[k]);
+      prefetch_line(&contribution_[static_cast<std::size_t>(incidence_.slot_j[k])]);
+    }
+  }
+}
+
+inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int old, int nxt, Vec3& f, Vec3& t,
+                                       WallTally& tally) {
   const auto& P = s_.particles;
   const double dt = scene_.dt_s;
   const ContactLaw& wall = scene_.wall_law;
-  const int old = cur_, nxt = 1 - cur_;
-  std::int64_t wall_count = 0, blade_count = 0;
-  int too_many_blade_contacts = 0;
-  double max_wall_overlap = counters_.max_overlap_wall_m;
-
-#pragma omp parallel for schedule(static) reduction(+ : wall_count, blade_count) \
-    reduction(max : too_many_blade_contacts, max_wall_overlap)
-  for (std::size_t p = 0; p < n_; ++p) {
-    const double r = P.radius_m[p];
-    const double m = P.mass_kg[p];
-    const Vec3& x = P.x_m[p];
-    Vec3 f = m * scene_.gravity_m_s2;
-    Vec3 t = Vec3::Zero();
-    gather_pair_forces(p, f, t);
-    // Still walls: floor and cylinder.
-    auto apply_wall = [&](double overlap, const Vec3& n, Vec3& xi) {
-      const ContactPoint cp = sphere_contact_point(r, overlap, n, v_pred_[p], w_pred_[p]);
-      ContactInput in;
-      in.overlap_m = overlap;
-      in.normal = n;
-      in.v_rel_m_s = cp.velocity;
-      in.v_drift_m_s = point_velocity(cp.arm, P.v_m_s[p], P.omega_rad_s[p]);
-      in.xi_m = xi;
-      in.m_eff_kg = m;
-      const ContactOutput out = linear_spring_dashpot(wall, in, dt);
-      xi = out.xi_m;
-      f += out.force_N;
-      t += cp.arm.cross(out.force_N);
-    };
-    // Floor z = 0.
-    if (scene_.has_floor && x.z() < r) {
-      apply_wall(r - x.z(), Vec3::UnitZ(), xi_floor_[p]);
-      max_wall_overlap = std::max(max_wall_overlap, r - x.z());
-      floor_active_[p] = 1;
-      ++wall_count;
-    } else {
-      floor_active_[p] = 0;
-      xi_floor_[p].setZero();
-    }
-    // Cylinder wall: contact when the particle reaches past the bowl radius.
-    // Cheap squared test first; hypot only for the particles near the wall.
-    const double inner = scene_.bowl_radius_m - r;
-    const bool near_wall = inner <= 0.0 || x.x() * x.x() + x.y() * x.y() > 0.999 * inner * inner;
-    const double rho = near_wall ? std::hypot(x.x(), x.y()) : 0.0;
-    if (scene_.has_cylinder && near_wall && rho + r > scene_.bowl_radius_m && rho > 0.0) {
-      const Vec3 n(-x.x() / rho, -x.y() / rho, 0.0);
-      apply_wall(rho + r - scene_.bowl_radius_m, n, xi_cyl_[p]);
-      max_wall_overlap = std::max(max_wall_overlap, rho + r - scene_.bowl_radius_m);
-      cyl_active_[p] = 1;
-      ++wall_count;
-    } else {
-      cyl_active_[p] = 0;
-      xi_cyl_[p].setZero();
-    }
-    // Blade, found in its own frame.
-    std::uint8_t n_new = 0;
-    if (scene_.has_blade) {
-      try {
-        const int found = blade_contacts(scene_, pose, SphereMotion{x, v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p], r, m},
-                                         &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
-                                         &slot_[nxt][p * max_blade_contacts_per_particle],
-                                         &hits_[p * max_blade_contacts_per_particle], f, t);
-        n_new = static_cast<std::uint8_t>(found);
-        blade_count += found;
-      } catch (...) {
-        // Exceptions must not leave an OpenMP region: flag it and throw after the loop.
-        too_many_blade_contacts = 1;
-      }
-    }
-    slot_count_[nxt][p] = n_new;
-    f_new_[p] = f;
-    t_new_[p] = t;
+  const double r = P.radius_m[p];
+  const double m = P.mass_kg[p];
+  const Vec3& x = P.x_m[p];
+  // Still walls: floor and cylinder.
+  auto apply_wall = [&](double overlap, const Vec3& n, Vec3& xi) {
+    const ContactPoint cp = sphere_contact_point(r, overlap, n, v_pred_[p], w_pred_[p]);
+    ContactInput in;
+    in.overlap_m = overlap;
+    in.normal = n;
+    in.v_rel_m_s = cp.velocity;
+    in.v_drift_m_s = point_velocity(cp.arm, P.v_m_s[p], P.omega_rad_s[p]);
+    in.xi_m = xi;
+    in.m_eff_kg = m;
+    const ContactOutput out = linear_spring_dashpot(wall, in, dt);
+    xi = out.xi_m;
+    f += out.force_N;
+    t += cp.arm.cross(out.force_N);
+  };
+  // Floor z = 0.
+  if (scene_.has_floor && x.z() < r) {
+    apply_wall(r - x.z(), Vec3::UnitZ(), xi_floor_[p]);
+    tally.max_wall_overlap_m = std::max(tally.max_wall_overlap_m, r - x.z());
+    floor_active_[p] = 1;
+    ++tally.wall;
+  } else {
+    floor_active_[p] = 0;
+    xi_floor_[p].setZero();
   }
-  finish_particle_forces(nxt, too_many_blade_contacts != 0, max_wall_overlap, wall_count, blade_count);
+  // Cylinder wall: contact when the particle reaches past the bowl radius.
+  // Cheap squared test first; hypot only for the particles near the wall.
+  const double inner = scene_.bowl_radius_m - r;
+  const bool near_wall = inner <= 0.0 || x.x() * x.x() + x.y() * x.y() > 0.999 * inner * inner;
+  const double rho = near_wall ? std::hypot(x.x(), x.y()) : 0.0;
+  if (scene_.has_cylinder && near_wall && rho + r > scene_.bowl_radius_m && rho > 0.0) {
+    const Vec3 n(-x.x() / rho, -x.y() / rho, 0.0);
+    apply_wall(rho + r - scene_.bowl_radius_m, n, xi_cyl_[p]);
+    tally.max_wall_overlap_m = std::max(tally.max_wall_overlap_m, rho + r - scene_.bowl_radius_m);
+    cyl_active_[p] = 1;
+    ++tally.wall;
+  } else {
+    cyl_active_[p] = 0;
+    xi_cyl_[p].setZero();
+  }
+  // Blade, found in its own frame.
+  std::uint8_t n_new = 0;
+  // (The box test first, here: most particles are nowhere near the blade.)
+  if (scene_.has_blade && scene_.blade->may_touch(rotate_z(x, pose.cos, -pose.sin), r)) {
+    try {
+      const int found = blade_contacts(scene_, pose, SphereMotion{x, v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p], r, m},
+                                       &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
+                                       &slot_[nxt][p * max_blade_contacts_per_particle],
+                                       &hits_[p * max_blade_contacts_per_particle], f, t);
+      n_new = static_cast<std::uint8_t>(found);
+      tally.blade += found;
+    } catch (...) {
+      // Exceptions must not leave an OpenMP region: flag it and throw after the loop.
+      tally.too_many_blade_contacts = 1;
+    }
+  }
+  slot_count_[nxt][p] = n_new;
 }
 
 void Engine::gather_pair_forces(std::size_t p, Vec3& f, Vec3& t) const {
@@ -405,14 +538,14 @@ void Engine::step(double blade_angle_after_rad) {
     P.x_m[p] += dt * P.v_m_s[p];
     v_pred_[p] = P.v_m_s[p] + half * a;
     w_pred_[p] = P.omega_rad_s[p] + half * alpha;
+    pack_kinematics(p);
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
     if (seam && P.x_m[p].y() < 0.0) crossed = 1;
   }
   if (crossed) wrap_across_seam();
   s_.blade.angle_rad = blade_angle_after_rad;
   if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
-  compute_pair_forces();
-  compute_particle_forces(blade_angle_after_rad);
+  compute_forces(blade_angle_after_rad);
   // Second half kick with the new forces.
   double max_speed2 = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : max_speed2)

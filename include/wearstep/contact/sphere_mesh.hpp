@@ -45,8 +45,13 @@ class SphereMeshContacts {
   // Throws Error unless 0 < radius_m <= max_radius_m. Results do not depend on max_radius_m.
   int find(const Vec3& centre_m, double radius_m, MeshContact* out, int max_out) const;
 
-  // Cheap rejection: false when the sphere cannot touch the mesh at all.
-  bool may_touch(const Vec3& centre_m, double radius_m) const;
+  // Cheap rejection: false when the sphere cannot touch the mesh at all (box test, inline:
+  // every particle asks it every step).
+  bool may_touch(const Vec3& centre_m, double radius_m) const {
+    for (int k = 0; k < 3; ++k)
+      if (!(centre_m[k] > mesh_lo_[k] - radius_m && centre_m[k] < mesh_hi_[k] + radius_m)) return false;
+    return true;
+  }
 
   // Broad phase alone, for other particle shapes: the triangles whose bounding box comes within
   // radius_m of the centre (radius_m <= max radius: a bounding sphere), ascending by index.

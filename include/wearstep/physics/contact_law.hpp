@@ -59,7 +59,21 @@ struct ContactOutput {
   bool sliding = false;
 };
 
-inline ContactOutput linear_spring_dashpot(const ContactLaw& law, const ContactInput& in, double dt_s) {
+// The dashpot coefficients of a contact of reduced mass m_eff: C = 2 gamma sqrt(m_eff k). They
+// depend only on the two bodies, so a contact that lasts can compute them once.
+struct Dashpots {
+  double c_n_N_s_per_m = 0.0;
+  double c_t_N_s_per_m = 0.0;
+};
+inline Dashpots dashpots(const ContactLaw& law, double m_eff_kg) {
+  return Dashpots{2.0 * law.gamma_n * std::sqrt(m_eff_kg * law.k_n_N_per_m),
+                  2.0 * law.gamma_t * std::sqrt(m_eff_kg * law.k_t_N_per_m)};
+}
+
+// The law with the dashpot coefficients given (in.m_eff_kg is not read): the same result, bit
+// for bit, as the form below that computes them from in.m_eff_kg.
+[[gnu::always_inline]] inline ContactOutput linear_spring_dashpot(const ContactLaw& law, const Dashpots& c,
+                                                                   const ContactInput& in, double dt_s) {
   ContactOutput out;
   const Vec3& n = in.normal;
   const double v_n = in.v_rel_m_s.dot(n);
@@ -68,7 +82,7 @@ inline ContactOutput linear_spring_dashpot(const ContactLaw& law, const ContactI
   out.v_t_m_s = v_slip;
 
   // Normal: F_n = k delta - C v_n (v_n < 0 while approaching), clipped at zero.
-  const double c_n = 2.0 * law.gamma_n * std::sqrt(in.m_eff_kg * law.k_n_N_per_m);
+  const double c_n = c.c_n_N_s_per_m;
   const double f_n = std::max(0.0, law.k_n_N_per_m * in.overlap_m - c_n * v_n);
   out.normal_force_N = f_n;
 
@@ -80,7 +94,7 @@ inline ContactOutput linear_spring_dashpot(const ContactLaw& law, const ContactI
   if (new_len2 > 0.0 && new_len2 != old_len2) xi *= std::sqrt(old_len2 / new_len2);
   xi += v_slip * dt_s;
 
-  const double c_t = 2.0 * law.gamma_t * std::sqrt(in.m_eff_kg * law.k_t_N_per_m);
+  const double c_t = c.c_t_N_s_per_m;
   Vec3 f_t = -law.k_t_N_per_m * xi - c_t * v_t;
   const double f_cap = law.friction * f_n;
   const double f_t_norm2 = f_t.squaredNorm();
@@ -100,6 +114,10 @@ inline ContactOutput linear_spring_dashpot(const ContactLaw& law, const ContactI
   out.force_N = f_n * n + f_t;
   out.shear_power_W = std::abs(f_t.dot(v_slip));
   return out;
+}
+
+inline ContactOutput linear_spring_dashpot(const ContactLaw& law, const ContactInput& in, double dt_s) {
+  return linear_spring_dashpot(law, dashpots(law, in.m_eff_kg), in, dt_s);
 }
 
 // Builds the law of one contact kind from the case's physical inputs.

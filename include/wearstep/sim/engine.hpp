@@ -47,10 +47,24 @@ class Engine {
 
  private:
   void rebuild_neighbours();
-  void compute_pair_forces();
+  // Spheres, after a rebuild: the particle ranges, the pairs across them and the entry codes.
+  void plan_sphere_ranges();
+  // Spheres: every force of the step (pairs, floor, cylinder, blade) into f_new_ / t_new_.
+  void compute_forces(double angle_rad);
   template <bool Seam>
-  void compute_pair_forces_impl();
-  void compute_particle_forces(double angle_rad);
+  void compute_forces_impl(double angle_rad);
+  // Floor, cylinder and blade on sphere p (after its pair forces): adds to f and t, writes the
+  // wall springs and blade slots of p.
+  struct WallTally {
+    std::int64_t wall = 0, blade = 0;
+    int too_many_blade_contacts = 0;
+    double max_wall_overlap_m = 0.0;
+  };
+  // Spheres: prefetches the data of the pairs particle p evaluates (its partners' kinematics).
+  inline void prefetch_partners(std::size_t p) const;
+  static constexpr std::size_t prefetch_ahead = 4;
+  inline void sphere_wall_forces(std::size_t p, const BladePose& pose, int old, int nxt, Vec3& f, Vec3& t,
+                                 WallTally& tally);
   void reduce_blade_tally();
   // Super-quadric path: orientation integration and shape contacts.
   void step_superquadric(double blade_angle_after_rad);
@@ -62,16 +76,12 @@ class Engine {
   // torques for the reduction. w_half_*: the half-step angular velocities (spring stretch).
   inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
                              const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
-  // The law of pair k with b's kinematics given (b's own, or its image's): updates the spring
-  // and marks the pair touching; the caller stores the contributions.
-  inline ContactOutput pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                                const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& v_pred_b,
-                                const Vec3& w_pred_b, const Vec3& v_b, const Vec3& w_half_b);
-  // Half bowl: pair k = (a, image of b) touching; n, arm_b and w_half_b are in the image's
-  // frame (b's kinematics turned by the half turn). The force on b is the half turn of the
-  // reaction on its image; a particle touching its own image (a == b) takes the force once.
-  void apply_image_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                            const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
+  // The law of pair k with both bodies' kinematics given (predicted velocities for the
+  // dashpots, half-step ones for the spring): updates the spring and marks the pair touching;
+  // the caller stores the contributions.
+  inline ContactOutput pair_law(std::size_t k, double overlap_m, const Vec3& n, const Vec3& arm_a, const Vec3& arm_b,
+                                const Vec3& v_pred_a, const Vec3& w_pred_a, const Vec3& v_a, const Vec3& w_half_a,
+                                const Vec3& v_pred_b, const Vec3& w_pred_b, const Vec3& v_b, const Vec3& w_half_b);
   // Half bowl: particles that left y >= 0 in this drift re-enter by the half turn, with their
   // velocities, forces, wall and blade springs; their pairs' image flags and springs follow.
   void wrap_across_seam();
@@ -104,6 +114,40 @@ class Engine {
   };
   std::vector<Contribution> contribution_;
   std::vector<std::uint8_t> contribution_on_;
+  // One sphere pair evaluated: the contributions on a and on b (b_gets: b takes one; not for a
+  // particle touching its own image).
+  struct PairEval {
+    Contribution on_a, on_b;
+    bool b_gets = true;
+    double overlap_m = 0.0;
+  };
+  // Spheres: tests pair k for contact; if touching, runs the law (spring updated) and returns
+  // true with the contributions; if not, drops the spring and returns false.
+  template <bool Seam>
+  inline bool evaluate_pair(std::size_t k, PairEval& ev);
+  // Dashpot coefficients of each pair (from the two masses, set at each rebuild).
+  std::vector<Dashpots> pair_dashpots_;
+  // Spheres: what a pair reads of each of its particles, in two cache lines per particle,
+  // refreshed after each drift (a copy of x, radius, v_pred_, w_pred_, v and omega).
+  struct alignas(64) Kinematics {
+    Vec3 x_m;
+    double radius_m;
+    Vec3 v_pred_m_s, w_pred_rad_s, v_m_s, omega_rad_s;
+  };
+  static_assert(sizeof(Kinematics) == 128, "two cache lines per particle");
+  std::vector<Kinematics> kin_;
+  inline void pack_kinematics(std::size_t p) {
+    const auto& P = s_.particles;
+    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p]};
+  }
+  // Spheres: the particles are cut into contiguous ranges, one per thread, each walked in
+  // order; a pair inside a range is evaluated where its first particle is reached and its
+  // contribution to the second kept for it; a pair across ranges (crossing_) is evaluated
+  // before the walk. entry_code_[e] = 2 k + 1 where incidence entry e evaluates pair k, 2 k
+  // where it reads a kept contribution.
+  std::vector<std::size_t> range_start_;
+  std::vector<std::int32_t> crossing_;
+  std::vector<std::int32_t> entry_code_;
   std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (normal in i's body frame)
   std::vector<double> pair_gap_;         // super-quadric pairs: certified separation left (m)
   // The previous list during a rebuild (kept to reuse its storage).
@@ -137,18 +181,17 @@ class Engine {
   EngineCounters counters_;
 };
 
-inline ContactOutput Engine::pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                                      const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& v_pred_b,
-                                      const Vec3& w_pred_b, const Vec3& v_b, const Vec3& w_half_b) {
-  const auto& P = s_.particles;
+inline ContactOutput Engine::pair_law(std::size_t k, double overlap_m, const Vec3& n, const Vec3& arm_a,
+                                      const Vec3& arm_b, const Vec3& v_pred_a, const Vec3& w_pred_a, const Vec3& v_a,
+                                      const Vec3& w_half_a, const Vec3& v_pred_b, const Vec3& w_pred_b, const Vec3& v_b,
+                                      const Vec3& w_half_b) {
   ContactInput in;
   in.overlap_m = overlap_m;
   in.normal = n;
-  in.v_rel_m_s = point_velocity(arm_a, v_pred_[a], w_pred_[a]) - point_velocity(arm_b, v_pred_b, w_pred_b);
-  in.v_drift_m_s = point_velocity(arm_a, P.v_m_s[a], w_half_a) - point_velocity(arm_b, v_b, w_half_b);
+  in.v_rel_m_s = point_velocity(arm_a, v_pred_a, w_pred_a) - point_velocity(arm_b, v_pred_b, w_pred_b);
+  in.v_drift_m_s = point_velocity(arm_a, v_a, w_half_a) - point_velocity(arm_b, v_b, w_half_b);
   in.xi_m = pair_xi_[k];
-  in.m_eff_kg = P.mass_kg[a] * P.mass_kg[b] / (P.mass_kg[a] + P.mass_kg[b]);
-  const ContactOutput out = linear_spring_dashpot(scene_.particle_law, in, scene_.dt_s);
+  const ContactOutput out = linear_spring_dashpot(scene_.particle_law, pair_dashpots_[k], in, scene_.dt_s);
   pair_xi_[k] = out.xi_m;
   pair_active_[k] = 1;
   return out;
@@ -156,8 +199,9 @@ inline ContactOutput Engine::pair_law(std::size_t k, std::int32_t a, std::int32_
 
 inline void Engine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
                                    const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
-  const ContactOutput out =
-      pair_law(k, a, b, overlap_m, n, arm_a, arm_b, w_half_a, v_pred_[b], w_pred_[b], s_.particles.v_m_s[b], w_half_b);
+  const auto& P = s_.particles;
+  const ContactOutput out = pair_law(k, overlap_m, n, arm_a, arm_b, v_pred_[a], w_pred_[a], P.v_m_s[a], w_half_a,
+                                     v_pred_[b], w_pred_[b], P.v_m_s[b], w_half_b);
   const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
   contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
   contribution_[ej] = Contribution{-out.force_N, arm_b.cross(Vec3(-out.force_N))};
