@@ -5,6 +5,8 @@
 
 #include "wearstep/core/error.hpp"
 
+#include <omp.h>
+
 namespace wearstep {
 
 void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& radius_m, double margin_m,
@@ -81,8 +83,7 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
     for (std::size_t p = n_all; p-- > 0;) cell_particles[--fill[cell_of[p]]] = static_cast<std::int32_t>(p);
   }
 
-  // Two passes over particles (count, then fill) so the parallel build writes disjoint slices.
-  // emit(key): key = 2 q + image, so that sorting the keys sorts by (partner, image).
+  // visit(p, emit): emit(key) for each partner of p, key = 2 q + image (sorting keys sorts by (partner, image)).
   std::vector<std::int32_t>& count = out.count;
   count.assign(n + 1, 0);
   auto visit = [&](std::size_t p, auto&& emit) {
@@ -104,29 +105,39 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
           }
         }
   };
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t p = 0; p < n; ++p) {
-    std::int32_t k = 0;
-    visit(p, [&](std::int32_t) { ++k; });
-    count[p + 1] = k;
+  // One pass over the particles: each thread walks a contiguous block in order and keeps the
+  // keys it finds in its own buffer (reused across rebuilds); the blocks are then copied into
+  // place and each particle's keys sorted.
+  if (n >= (std::size_t{1} << 30)) throw Error("build_pair_list: too many particles");
+  const int n_threads = std::max(1, omp_get_max_threads());
+  if (out.thread_keys.size() < static_cast<std::size_t>(n_threads)) out.thread_keys.resize(static_cast<std::size_t>(n_threads));
+  std::vector<std::size_t> block(static_cast<std::size_t>(n_threads) + 1);
+  for (int t = 0; t <= n_threads; ++t) block[static_cast<std::size_t>(t)] = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(n_threads);
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
+  for (int t = 0; t < n_threads; ++t) {
+    std::vector<std::int32_t>& keys = out.thread_keys[static_cast<std::size_t>(t)];
+    keys.clear();
+    for (std::size_t p = block[static_cast<std::size_t>(t)]; p < block[static_cast<std::size_t>(t) + 1]; ++p) {
+      const std::size_t before = keys.size();
+      visit(p, [&](std::int32_t key) { keys.push_back(key); });
+      count[p + 1] = static_cast<std::int32_t>(keys.size() - before);
+    }
   }
   for (std::size_t p = 0; p < n; ++p) count[p + 1] += count[p];
-  if (n >= (std::size_t{1} << 30)) throw Error("build_pair_list: too many particles");
   out.i.resize(count[n]);
   out.j.resize(count[n]);
   out.image.resize(count[n]);
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t p = 0; p < n; ++p) {
-    std::int32_t k = count[p];
-    visit(p, [&](std::int32_t key) {
-      out.i[k] = static_cast<std::int32_t>(p);
-      out.j[k] = key;
-      ++k;
-    });
-    std::sort(out.j.begin() + count[p], out.j.begin() + count[p + 1]);
-    for (std::int32_t e = count[p]; e < count[p + 1]; ++e) {
-      out.image[e] = static_cast<std::uint8_t>(out.j[e] & 1);
-      out.j[e] >>= 1;
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
+  for (int t = 0; t < n_threads; ++t) {
+    const std::vector<std::int32_t>& keys = out.thread_keys[static_cast<std::size_t>(t)];
+    std::copy(keys.begin(), keys.end(), out.j.begin() + count[block[static_cast<std::size_t>(t)]]);
+    for (std::size_t p = block[static_cast<std::size_t>(t)]; p < block[static_cast<std::size_t>(t) + 1]; ++p) {
+      std::sort(out.j.begin() + count[p], out.j.begin() + count[p + 1]);
+      for (std::int32_t e = count[p]; e < count[p + 1]; ++e) {
+        out.i[e] = static_cast<std::int32_t>(p);
+        out.image[e] = static_cast<std::uint8_t>(out.j[e] & 1);
+        out.j[e] >>= 1;
+      }
     }
   }
 }

@@ -19,10 +19,6 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
   for (std::size_t p = 0; p < n_; ++p) {
     if (P.id[p] != static_cast<std::int64_t>(p)) throw Error("particle ids must equal their index in this version");
   }
-  v_pred_.assign(n_, Vec3::Zero());
-  w_pred_.assign(n_, Vec3::Zero());
-  f_new_.assign(n_, Vec3::Zero());
-  t_new_.assign(n_, Vec3::Zero());
   xi_floor_.assign(n_, Vec3::Zero());
   xi_cyl_.assign(n_, Vec3::Zero());
   floor_active_.assign(n_, 0);
@@ -34,6 +30,10 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
   hits_.resize(n_ * max_blade_contacts_per_particle);
   sq_ = scene.superquadric;
   if (sq_) {
+    v_pred_.assign(n_, Vec3::Zero());
+    w_pred_.assign(n_, Vec3::Zero());
+    f_new_.assign(n_, Vec3::Zero());
+    t_new_.assign(n_, Vec3::Zero());
     shape_.resize(n_);
     q_.resize(n_);
     omega_body_.assign(n_, Vec3::Zero());
@@ -175,11 +175,8 @@ void Engine::plan_sphere_ranges() {
   }
 }
 
-void Engine::compute_forces(double angle_rad) {
-  if (scene_.half_bowl)
-    compute_forces_impl<true>(angle_rad);
-  else
-    compute_forces_impl<false>(angle_rad);
+double Engine::compute_forces(double angle_rad) {
+  return scene_.half_bowl ? compute_forces_impl<true>(angle_rad) : compute_forces_impl<false>(angle_rad);
 }
 
 // Seam: the half bowl's image pairs exist (a separate instance, so the full bowl's loop carries
@@ -240,10 +237,11 @@ void Engine::wrap_across_seam() {
   for (std::size_t p = 0; p < n_; ++p) {
     if (!(P.x_m[p].y() < 0.0)) continue;
     wrapped_[p] = 1;
-    for (Vec3* v : {&P.x_m[p], &P.v_m_s[p], &P.omega_rad_s[p], &P.force_N[p], &P.torque_N_m[p], &v_pred_[p],
-                    &w_pred_[p], &x_at_build_[p], &xi_floor_[p], &xi_cyl_[p]})
+    for (Vec3* v : {&P.x_m[p], &P.v_m_s[p], &P.omega_rad_s[p], &P.force_N[p], &P.torque_N_m[p], &x_at_build_[p],
+                    &xi_floor_[p], &xi_cyl_[p]})
       *v = half_turn(*v);
-    pack_kinematics(p);
+    Kinematics& k = kin_[p];
+    k = Kinematics{P.x_m[p], k.radius_m, half_turn(k.v_pred_m_s), half_turn(k.w_pred_rad_s), P.v_m_s[p], P.omega_rad_s[p]};
     // Blade springs: the mirrored particle touches the mirrored triangle (blade frame).
     for (int c = 0; c < slot_count_[cur][p]; ++c) {
       BladeSlot& sl = slot_[cur][p * max_blade_contacts_per_particle + c];
@@ -281,9 +279,11 @@ void Engine::wrap_across_seam() {
 }
 
 template <bool Seam>
-void Engine::compute_forces_impl(double angle_rad) {
+double Engine::compute_forces_impl(double angle_rad) {
   const BladePose pose = BladePose::at(angle_rad);
-  const auto& P = s_.particles;
+  auto& P = s_.particles;
+  const double half = 0.5 * scene_.dt_s;
+  double max_speed2 = 0.0;
   const int old = cur_, nxt = 1 - cur_;
   const std::size_t n_cross = crossing_.size();
   const int n_ranges = static_cast<int>(range_start_.size()) - 1;
@@ -294,7 +294,7 @@ void Engine::compute_forces_impl(double angle_rad) {
   // partner), then floor, cylinder and blade: a fixed order whatever the thread count or the
   // ranges (the j side holds -F, and f + (-F) is f - F exactly).
 #pragma omp parallel reduction(+ : touching, wall_count, blade_count) \
-    reduction(max : too_many_blade_contacts, max_overlap, max_wall_overlap)
+    reduction(max : too_many_blade_contacts, max_overlap, max_wall_overlap, max_speed2)
   {
     // Pairs across ranges first, both contributions kept.
 #pragma omp for schedule(static)
@@ -350,8 +350,13 @@ void Engine::compute_forces_impl(double angle_rad) {
           }
         }
         sphere_wall_forces(p, pose, old, nxt, f, t, wt);
-        f_new_[p] = f;
-        t_new_[p] = t;
+        // The second half kick: nothing later in this walk reads p's velocity or force (pairs
+        // read the packed kinematics of the drift).
+        P.force_N[p] = f;
+        P.torque_N_m[p] = t;
+        P.v_m_s[p] += half * f / P.mass_kg[p];
+        P.omega_rad_s[p] += half * t / P.inertia_kg_m2[p].x();
+        max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
       }
     }
     wall_count += wt.wall;
@@ -362,6 +367,7 @@ void Engine::compute_forces_impl(double angle_rad) {
   counters_.pair_contacts += touching;
   counters_.max_overlap_particle_m = max_overlap;
   finish_particle_forces(nxt, too_many_blade_contacts != 0, max_wall_overlap, wall_count, blade_count);
+  return max_speed2;
 }
 
 namespace {
@@ -403,9 +409,10 @@ inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int
   const double r = P.radius_m[p];
   const double m = P.mass_kg[p];
   const Vec3& x = P.x_m[p];
+  const Kinematics& kin = kin_[p];
   // Still walls: floor and cylinder.
   auto apply_wall = [&](double overlap, const Vec3& n, Vec3& xi) {
-    const ContactPoint cp = sphere_contact_point(r, overlap, n, v_pred_[p], w_pred_[p]);
+    const ContactPoint cp = sphere_contact_point(r, overlap, n, kin.v_pred_m_s, kin.w_pred_rad_s);
     ContactInput in;
     in.overlap_m = overlap;
     in.normal = n;
@@ -448,7 +455,7 @@ inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int
   // (The box test first, here: most particles are nowhere near the blade.)
   if (scene_.has_blade && scene_.blade->may_touch(rotate_z(x, pose.cos, -pose.sin), r)) {
     try {
-      const int found = blade_contacts(scene_, pose, SphereMotion{x, v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p], r, m},
+      const int found = blade_contacts(scene_, pose, SphereMotion{x, kin.v_pred_m_s, kin.w_pred_rad_s, P.v_m_s[p], P.omega_rad_s[p], r, m},
                                        &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
                                        &slot_[nxt][p * max_blade_contacts_per_particle],
                                        &hits_[p * max_blade_contacts_per_particle], f, t);
@@ -536,26 +543,16 @@ void Engine::step(double blade_angle_after_rad) {
     P.v_m_s[p] += half * a;
     P.omega_rad_s[p] += half * alpha;
     P.x_m[p] += dt * P.v_m_s[p];
-    v_pred_[p] = P.v_m_s[p] + half * a;
-    w_pred_[p] = P.omega_rad_s[p] + half * alpha;
-    pack_kinematics(p);
+    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], P.v_m_s[p] + half * a, P.omega_rad_s[p] + half * alpha,
+                         P.v_m_s[p], P.omega_rad_s[p]};
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
     if (seam && P.x_m[p].y() < 0.0) crossed = 1;
   }
   if (crossed) wrap_across_seam();
   s_.blade.angle_rad = blade_angle_after_rad;
   if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
-  compute_forces(blade_angle_after_rad);
-  // Second half kick with the new forces.
-  double max_speed2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max_speed2)
-  for (std::size_t p = 0; p < n_; ++p) {
-    P.force_N[p] = f_new_[p];
-    P.torque_N_m[p] = t_new_[p];
-    P.v_m_s[p] += half * f_new_[p] / P.mass_kg[p];
-    P.omega_rad_s[p] += half * t_new_[p] / P.inertia_kg_m2[p].x();
-    max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
-  }
+  // Forces and, particle by particle, the second half kick.
+  const double max_speed2 = compute_forces(blade_angle_after_rad);
   reduce_blade_tally();
   finish_step(max_speed2);
 }

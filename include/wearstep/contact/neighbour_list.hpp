@@ -20,6 +20,7 @@ struct PairList {
   std::size_t size() const { return i.size(); }
   // The cell grid of the last build, kept so that rebuilds reuse the storage.
   std::vector<std::int32_t> cell_of, cell_start, cell_particles, count;
+  std::vector<std::vector<std::int32_t>> thread_keys;  // each thread's keys during a build
 };
 
 // Rebuilds `out` (reusing its storage). `margin_m` >= 0 is the Verlet skin. `half_bowl`: also

@@ -49,10 +49,11 @@ class Engine {
   void rebuild_neighbours();
   // Spheres, after a rebuild: the particle ranges, the pairs across them and the entry codes.
   void plan_sphere_ranges();
-  // Spheres: every force of the step (pairs, floor, cylinder, blade) into f_new_ / t_new_.
-  void compute_forces(double angle_rad);
+  // Spheres: every force of the step (pairs, floor, cylinder, blade) and the second half kick;
+  // returns the largest squared speed after it.
+  double compute_forces(double angle_rad);
   template <bool Seam>
-  void compute_forces_impl(double angle_rad);
+  double compute_forces_impl(double angle_rad);
   // Floor, cylinder and blade on sphere p (after its pair forces): adds to f and t, writes the
   // wall springs and blade slots of p.
   struct WallTally {
@@ -79,7 +80,7 @@ class Engine {
   // The law of pair k with both bodies' kinematics given (predicted velocities for the
   // dashpots, half-step ones for the spring): updates the spring and marks the pair touching;
   // the caller stores the contributions.
-  inline ContactOutput pair_law(std::size_t k, double overlap_m, const Vec3& n, const Vec3& arm_a, const Vec3& arm_b,
+  [[gnu::always_inline]] inline ContactOutput pair_law(std::size_t k, double overlap_m, const Vec3& n, const Vec3& arm_a, const Vec3& arm_b,
                                 const Vec3& v_pred_a, const Vec3& w_pred_a, const Vec3& v_a, const Vec3& w_half_a,
                                 const Vec3& v_pred_b, const Vec3& w_pred_b, const Vec3& v_b, const Vec3& w_half_b);
   // Half bowl: particles that left y >= 0 in this drift re-enter by the half turn, with their
@@ -98,6 +99,8 @@ class Engine {
   State& s_;
   std::size_t n_ = 0;
 
+  // Super-quadrics: predicted velocities and the new forces (spheres keep the predicted
+  // velocities in kin_ and kick as soon as a particle's force is summed).
   std::vector<Vec3> v_pred_, w_pred_, f_new_, t_new_;
   // Verlet list with per-pair data aligned to it.
   PairList pairs_;
@@ -124,11 +127,12 @@ class Engine {
   // Spheres: tests pair k for contact; if touching, runs the law (spring updated) and returns
   // true with the contributions; if not, drops the spring and returns false.
   template <bool Seam>
-  inline bool evaluate_pair(std::size_t k, PairEval& ev);
+  [[gnu::always_inline]] inline bool evaluate_pair(std::size_t k, PairEval& ev);
   // Dashpot coefficients of each pair (from the two masses, set at each rebuild).
   std::vector<Dashpots> pair_dashpots_;
   // Spheres: what a pair reads of each of its particles, in two cache lines per particle,
-  // refreshed after each drift (a copy of x, radius, v_pred_, w_pred_, v and omega).
+  // written by each drift: position, radius, the predicted end-of-step velocities (dashpots)
+  // and the half-step ones (springs).
   struct alignas(64) Kinematics {
     Vec3 x_m;
     double radius_m;
@@ -136,10 +140,6 @@ class Engine {
   };
   static_assert(sizeof(Kinematics) == 128, "two cache lines per particle");
   std::vector<Kinematics> kin_;
-  inline void pack_kinematics(std::size_t p) {
-    const auto& P = s_.particles;
-    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_pred_[p], w_pred_[p], P.v_m_s[p], P.omega_rad_s[p]};
-  }
   // Spheres: the particles are cut into contiguous ranges, one per thread, each walked in
   // order; a pair inside a range is evaluated where its first particle is reached and its
   // contribution to the second kept for it; a pair across ranges (crossing_) is evaluated
