@@ -78,6 +78,13 @@ TEST_CASE("the same checkpoint gives the same bits with 1 or 2 threads", "[run]"
   CHECK(state_content_hash(s1) == state_content_hash(s2));
   CHECK(s1.particles.x_m == s2.particles.x_m);
   CHECK(s1.tally.shear_energy_J == s2.tally.shear_energy_J);
+  // More threads than cores: the engine cuts the particles into one range per thread, with more
+  // pairs across ranges; the sums stay the same.
+  for (const int t : {3, 5}) {
+    const std::string out = p("t" + std::to_string(t) + ".h5");
+    REQUIRE(run("step " + step0() + " -o " + out + " --threads " + std::to_string(t) + " --quiet").exit_code == 0);
+    CHECK(state_content_hash(read_checkpoint(out)) == state_content_hash(s1));
+  }
 }
 
 TEST_CASE("init gives the same bits with 1 or 2 threads", "[run]") {

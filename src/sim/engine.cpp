@@ -134,6 +134,7 @@ void Engine::rebuild_neighbours() {
   contribution_on_.assign(2 * m, 0);
   const auto& P = s_.particles;
   pair_dashpots_.resize(m);
+#pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < m; ++k) {
     const double ma = P.mass_kg[pairs_.i[k]], mb = P.mass_kg[pairs_.j[k]];
     pair_dashpots_[k] = dashpots(scene_.particle_law, ma * mb / (ma + mb));
