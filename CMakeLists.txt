@@ -41,7 +41,8 @@ target_link_libraries(wearstep_wear PUBLIC wearstep_engine wearstep_validate PRI
 # Input/output: case files (Boost.Program_options) and checkpoints (HDF5).
 file(GLOB WEARSTEP_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(wearstep_io STATIC ${WEARSTEP_IO_SOURCES})
-target_link_libraries(wearstep_io PUBLIC wearstep_engine Boost::program_options PRIVATE HDF5::HDF5 wearstep_warnings)
+find_package(ZLIB REQUIRED)  # the checkpoint writer deflates chunks itself, in parallel
+target_link_libraries(wearstep_io PUBLIC wearstep_engine Boost::program_options PRIVATE HDF5::HDF5 ZLIB::ZLIB wearstep_warnings)
 
 # The command line: one file per subcommand.
 file(GLOB WEARSTEP_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)

@@ -1,5 +1,6 @@
 // Checkpoint round trips, the content hash, atomic writes, and refusal of damaged files.
 #include <hdf5.h>
+#include <omp.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -406,6 +407,27 @@ TEST_CASE("checkpoint of many particles is chunked, compact and exact", "[checkp
   CHECK(bytes_per_particle < 400.0);
   const State back = wearstep::read_checkpoint(path);
   require_same(s, back);
+  // With more than one thread the writer deflates the chunks itself, in parallel; with one,
+  // HDF5's filter pipeline does it. Both must store the same compressed bytes.
+  const auto stored_bytes = [](const std::string& file, const char* dataset) {
+    const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+    const hsize_t n_bytes = H5Dget_storage_size(d);
+    H5Dclose(d);
+    H5Fclose(f);
+    return n_bytes;
+  };
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(threads > 1 ? 1 : 2);
+  const std::string other = dir.file("big-other-threads.h5");
+  wearstep::write_checkpoint(other, s, false);
+  omp_set_num_threads(threads);
+  for (const char* name : {"/particles/x_m", "/particles/v_m_s", "/particles/id", "/particles/radius_m"}) {
+    INFO(name);
+    CHECK(stored_bytes(other, name) == stored_bytes(path, name));
+    CHECK(stored_bytes(path, name) < static_cast<hsize_t>(n) * 24);  // compressed: x_m has 24 bytes a row raw
+  }
+  require_same(s, wearstep::read_checkpoint(other));
 }
 
 TEST_CASE("checkpoint write is atomic and refuses to overwrite without permission", "[checkpoint]") {

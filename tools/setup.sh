@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake libeigen3-dev libhdf5-dev libboost-program-options-dev
-          libcgal-dev libgmp-dev libmpfr-dev catch2 hdf5-tools
+          libcgal-dev libgmp-dev libmpfr-dev zlib1g-dev catch2 hdf5-tools
           python3-h5py python3-matplotlib python3-numpy)
 missing=()
 for p in "${packages[@]}"; do

@@ -6,7 +6,9 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
+#include <omp.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <bit>
@@ -544,6 +546,45 @@ void write_text(const Io& io, hid_t loc, const char* name, const std::string& te
 
 bool deflate_available() { return H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0; }
 
+// Writes a chunked dataset with the shuffle and deflate filters by compressing its chunks in
+// parallel (HDF5 runs a filter pipeline on one thread) and handing them to H5Dwrite_chunk. The
+// bytes stored are those HDF5's own filters would store for the same chunk (shuffle by element
+// size, then zlib at deflate_level; the edge chunk padded with zeros, the fill value), so any
+// HDF5 reader decodes them as usual. Little-endian hosts only (memory order = file order).
+template <class T>
+void write_chunks_in_parallel(const Io& io, hid_t dataset, const char* name, const T* data, hsize_t rows,
+                              hsize_t width, hsize_t chunk_rows) {
+  const hsize_t n_chunks = (rows + chunk_rows - 1) / chunk_rows;
+  const std::size_t elem = sizeof(T);
+  const std::size_t chunk_elements = static_cast<std::size_t>(chunk_rows * width);
+  const std::size_t chunk_bytes = chunk_elements * elem;
+  std::vector<std::vector<unsigned char>> packed(static_cast<std::size_t>(n_chunks));
+  int failed = 0;
+#pragma omp parallel for schedule(dynamic, 1) reduction(max : failed)
+  for (hsize_t c = 0; c < n_chunks; ++c) {
+    const hsize_t r0 = c * chunk_rows;
+    const std::size_t valid = static_cast<std::size_t>(std::min(chunk_rows, rows - r0) * width);
+    const auto* src = reinterpret_cast<const unsigned char*>(data + r0 * width);
+    std::vector<unsigned char> shuffled(chunk_bytes, 0);
+    for (std::size_t i = 0; i < valid; ++i)
+      for (std::size_t b = 0; b < elem; ++b) shuffled[b * chunk_elements + i] = src[i * elem + b];
+    std::vector<unsigned char>& out = packed[static_cast<std::size_t>(c)];
+    uLongf out_len = compressBound(static_cast<uLong>(chunk_bytes));
+    out.resize(out_len);
+    if (compress2(out.data(), &out_len, shuffled.data(), static_cast<uLong>(chunk_bytes), static_cast<int>(deflate_level)) !=
+        Z_OK)
+      failed = 1;
+    out.resize(out_len);
+  }
+  if (failed) io.fail(std::string("cannot compress dataset ") + name + " (zlib failed)");
+  for (hsize_t c = 0; c < n_chunks; ++c) {
+    const hsize_t offset[2] = {c * chunk_rows, 0};
+    const std::vector<unsigned char>& out = packed[static_cast<std::size_t>(c)];
+    io.check(H5Dwrite_chunk(dataset, H5P_DEFAULT, 0, offset, out.size(), out.data()),
+             std::string("cannot write a chunk of dataset ") + name);
+  }
+}
+
 // rows x cols array (cols == 0: 1-D of length rows). Zero rows is a valid, empty dataset.
 template <class T>
 void write_array(const Io& io, hid_t file, const char* name, const T* data, hsize_t rows, hsize_t cols) {
@@ -554,8 +595,9 @@ void write_array(const Io& io, hid_t file, const char* name, const T* data, hsiz
       io.open(H5Screate_simple(rank, dims, nullptr), H5Sclose, std::string("cannot create dataspace for ") + name);
   const Handle dcpl = io.open(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "cannot create dataset properties");
   const hsize_t elements = rows * width;
-  if (elements >= compress_min_elements && deflate_available()) {
-    const hsize_t chunk[2] = {std::min(rows, std::max<hsize_t>(1, chunk_target_elements / width)), width};
+  const bool compressed = elements >= compress_min_elements && deflate_available();
+  const hsize_t chunk[2] = {std::min(rows, std::max<hsize_t>(1, chunk_target_elements / width)), width};
+  if (compressed) {
     io.check(H5Pset_chunk(dcpl.get(), rank, chunk), std::string("cannot set chunking for ") + name);
     // Shuffle groups the exponent bytes of neighbouring values, which is what deflate can shrink.
     io.check(H5Pset_shuffle(dcpl.get()), std::string("cannot set shuffle for ") + name);
@@ -563,7 +605,9 @@ void write_array(const Io& io, hid_t file, const char* name, const T* data, hsiz
   }
   const Handle d = io.open(H5Dcreate2(file, name, Dtype<T>::file(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                            H5Dclose, std::string("cannot create dataset ") + name);
-  if (elements > 0)
+  if (compressed && std::endian::native == std::endian::little && omp_get_max_threads() > 1)
+    write_chunks_in_parallel(io, d.get(), name, data, rows, width, chunk[0]);
+  else if (elements > 0)
     io.check(H5Dwrite(d.get(), Dtype<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
              std::string("cannot write dataset ") + name);
 }
