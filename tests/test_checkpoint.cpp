@@ -407,8 +407,8 @@ TEST_CASE("checkpoint of many particles is chunked, compact and exact", "[checkp
   CHECK(bytes_per_particle < 400.0);
   const State back = wearstep::read_checkpoint(path);
   require_same(s, back);
-  // With more than one thread the writer deflates the chunks itself, in parallel; with one,
-  // HDF5's filter pipeline does it. Both must store the same compressed bytes.
+  // The writer deflates the chunks itself, in parallel: the file must not depend on the
+  // thread count, and the chunks must be compressed.
   const auto stored_bytes = [](const std::string& file, const char* dataset) {
     const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);

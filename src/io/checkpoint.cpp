@@ -547,10 +547,13 @@ void write_text(const Io& io, hid_t loc, const char* name, const std::string& te
 bool deflate_available() { return H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0; }
 
 // Writes a chunked dataset with the shuffle and deflate filters by compressing its chunks in
-// parallel (HDF5 runs a filter pipeline on one thread) and handing them to H5Dwrite_chunk. The
-// bytes stored are those HDF5's own filters would store for the same chunk (shuffle by element
-// size, then zlib at deflate_level; the edge chunk padded with zeros, the fill value), so any
-// HDF5 reader decodes them as usual. Little-endian hosts only (memory order = file order).
+// parallel (HDF5 runs a filter pipeline on one thread) and handing them to H5Dwrite_chunk: each
+// chunk is shuffled by element size, the edge chunk padded with zeros (the fill value), then
+// deflated as a zlib stream, which HDF5's deflate filter (and any HDF5 reader) decodes as usual.
+// The stream uses zlib's run-length strategy: on shuffled doubles it compresses as well as the
+// default matcher at level 1 and about twice as fast (measured on a case-3 bed). Chunks are
+// compressed independently, so the file does not depend on the thread count. Little-endian
+// hosts only (memory order = file order).
 template <class T>
 void write_chunks_in_parallel(const Io& io, hid_t dataset, const char* name, const T* data, hsize_t rows,
                               hsize_t width, hsize_t chunk_rows) {
@@ -569,12 +572,19 @@ void write_chunks_in_parallel(const Io& io, hid_t dataset, const char* name, con
     for (std::size_t i = 0; i < valid; ++i)
       for (std::size_t b = 0; b < elem; ++b) shuffled[b * chunk_elements + i] = src[i * elem + b];
     std::vector<unsigned char>& out = packed[static_cast<std::size_t>(c)];
-    uLongf out_len = compressBound(static_cast<uLong>(chunk_bytes));
-    out.resize(out_len);
-    if (compress2(out.data(), &out_len, shuffled.data(), static_cast<uLong>(chunk_bytes), static_cast<int>(deflate_level)) !=
-        Z_OK)
+    z_stream z{};
+    if (deflateInit2(&z, static_cast<int>(deflate_level), Z_DEFLATED, 15, 8, Z_RLE) != Z_OK) {
       failed = 1;
-    out.resize(out_len);
+      continue;
+    }
+    out.resize(deflateBound(&z, static_cast<uLong>(chunk_bytes)));
+    z.next_in = shuffled.data();
+    z.avail_in = static_cast<uInt>(chunk_bytes);
+    z.next_out = out.data();
+    z.avail_out = static_cast<uInt>(out.size());
+    if (deflate(&z, Z_FINISH) != Z_STREAM_END) failed = 1;
+    out.resize(out.size() - z.avail_out);
+    deflateEnd(&z);
   }
   if (failed) io.fail(std::string("cannot compress dataset ") + name + " (zlib failed)");
   for (hsize_t c = 0; c < n_chunks; ++c) {
@@ -605,7 +615,7 @@ void write_array(const Io& io, hid_t file, const char* name, const T* data, hsiz
   }
   const Handle d = io.open(H5Dcreate2(file, name, Dtype<T>::file(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                            H5Dclose, std::string("cannot create dataset ") + name);
-  if (compressed && std::endian::native == std::endian::little && omp_get_max_threads() > 1)
+  if (compressed && std::endian::native == std::endian::little)
     write_chunks_in_parallel(io, d.get(), name, data, rows, width, chunk[0]);
   else if (elements > 0)
     io.check(H5Dwrite(d.get(), Dtype<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
