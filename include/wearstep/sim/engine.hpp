@@ -72,9 +72,9 @@ class Engine {
   void compute_pair_forces_sq();
   void compute_particle_forces_sq(double angle_rad);
   void finish_step(double max_speed2);  // health check and step count
-  // The particle law for pair k = (a, b) touching with `overlap_m` along n (from b towards a),
-  // force at arms arm_a, arm_b from the centres: updates the spring and stores force and
-  // torques for the reduction. w_half_*: the half-step angular velocities (spring stretch).
+  // Super-quadrics: the particle law for pair k = (a, b) touching with `overlap_m` along n (from
+  // b towards a), force at arms arm_a, arm_b from the centres: updates the spring and stores
+  // force and torques for gather_pair_forces. w_half_*: the half-step angular velocities.
   inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
                              const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
   // The law of pair k with both bodies' kinematics given (predicted velocities for the
@@ -86,9 +86,10 @@ class Engine {
   // Half bowl: particles that left y >= 0 in this drift re-enter by the half turn, with their
   // velocities, forces, wall and blade springs; their pairs' image flags and springs follow.
   void wrap_across_seam();
-  // Pair k no longer touches: no spring, no force.
+  // Super-quadrics: pair k no longer touches: no spring, no force.
   inline void deactivate_pair(std::size_t k);
-  // Sum of the pair forces and torques on particle p, in increasing partner index.
+  // Super-quadrics: sum of the pair forces and torques on particle p, in increasing partner
+  // index (spheres sum in the force walk, in the same order).
   void gather_pair_forces(std::size_t p, Vec3& force_N, Vec3& torque_N_m) const;
   // After the per-particle force loop: swap the blade slot buffers, report a folded contact,
   // and add the loop's counts.
