@@ -6,7 +6,6 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
-#include <omp.h>
 #include <unistd.h>
 #include <zlib.h>
 

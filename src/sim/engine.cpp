@@ -196,10 +196,7 @@ inline bool Engine::evaluate_pair(std::size_t k, PairEval& ev) {
   const double r_sum = A.radius_m + B.radius_m;
   const double dist2 = d.squaredNorm();
   if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
-    if (pair_active_[k]) {
-      pair_active_[k] = 0;
-      pair_xi_[k].setZero();
-    }
+    if (pair_active_[k]) drop_spring(k);
     return false;
   }
   const double dist = std::sqrt(dist2);
@@ -219,7 +216,8 @@ inline bool Engine::evaluate_pair(std::size_t k, PairEval& ev) {
       ev.on_a = Contribution{out.force_N, arm_a.cross(out.force_N)};
       ev.b_gets = a != b;
       const Vec3 reaction = -out.force_N;
-      if (ev.b_gets) ev.on_b = Contribution{half_turn(reaction), half_turn(arm_b.cross(reaction))};
+      ev.on_b = ev.b_gets ? Contribution{half_turn(reaction), half_turn(arm_b.cross(reaction))}
+                          : Contribution{Vec3::Zero(), Vec3::Zero()};
       return true;
     }
   }
@@ -404,13 +402,14 @@ inline void Engine::prefetch_partners(std::size_t p) const {
 
 inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int old, int nxt, Vec3& f, Vec3& t,
                                        WallTally& tally) {
-  const auto& P = s_.particles;
+  // p's own kinematics from its packed record (the same values as the state's arrays before the
+  // kick, in the lines the walk already holds).
+  const Kinematics& kin = kin_[p];
   const double dt = scene_.dt_s;
   const ContactLaw& wall = scene_.wall_law;
-  const double r = P.radius_m[p];
-  const double m = P.mass_kg[p];
-  const Vec3& x = P.x_m[p];
-  const Kinematics& kin = kin_[p];
+  const double r = kin.radius_m;
+  const double m = s_.particles.mass_kg[p];
+  const Vec3& x = kin.x_m;
   // Still walls: floor and cylinder.
   auto apply_wall = [&](double overlap, const Vec3& n, Vec3& xi) {
     const ContactPoint cp = sphere_contact_point(r, overlap, n, kin.v_pred_m_s, kin.w_pred_rad_s);
@@ -418,7 +417,7 @@ inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int
     in.overlap_m = overlap;
     in.normal = n;
     in.v_rel_m_s = cp.velocity;
-    in.v_drift_m_s = point_velocity(cp.arm, P.v_m_s[p], P.omega_rad_s[p]);
+    in.v_drift_m_s = point_velocity(cp.arm, kin.v_m_s, kin.omega_rad_s);
     in.xi_m = xi;
     in.m_eff_kg = m;
     const ContactOutput out = linear_spring_dashpot(wall, in, dt);
@@ -456,7 +455,7 @@ inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int
   // (The box test first, here: most particles are nowhere near the blade.)
   if (scene_.has_blade && scene_.blade->may_touch(rotate_z(x, pose.cos, -pose.sin), r)) {
     try {
-      const int found = blade_contacts(scene_, pose, SphereMotion{x, kin.v_pred_m_s, kin.w_pred_rad_s, P.v_m_s[p], P.omega_rad_s[p], r, m},
+      const int found = blade_contacts(scene_, pose, SphereMotion{x, kin.v_pred_m_s, kin.w_pred_rad_s, kin.v_m_s, kin.omega_rad_s, r, m},
                                        &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
                                        &slot_[nxt][p * max_blade_contacts_per_particle],
                                        &hits_[p * max_blade_contacts_per_particle], f, t);

@@ -54,8 +54,7 @@ class Engine {
   double compute_forces(double angle_rad);
   template <bool Seam>
   double compute_forces_impl(double angle_rad);
-  // Floor, cylinder and blade on sphere p (after its pair forces): adds to f and t, writes the
-  // wall springs and blade slots of p.
+  // Counts and extremes of the wall contacts of one thread's walk.
   struct WallTally {
     std::int64_t wall = 0, blade = 0;
     int too_many_blade_contacts = 0;
@@ -64,6 +63,8 @@ class Engine {
   // Spheres: prefetches the data of the pairs particle p evaluates (its partners' kinematics).
   inline void prefetch_partners(std::size_t p) const;
   static constexpr std::size_t prefetch_ahead = 4;
+  // Floor, cylinder and blade on sphere p (after its pair forces): adds to f and t, writes the
+  // wall springs and blade slots of p.
   inline void sphere_wall_forces(std::size_t p, const BladePose& pose, int old, int nxt, Vec3& f, Vec3& t,
                                  WallTally& tally);
   void reduce_blade_tally();
@@ -86,7 +87,11 @@ class Engine {
   // Half bowl: particles that left y >= 0 in this drift re-enter by the half turn, with their
   // velocities, forces, wall and blade springs; their pairs' image flags and springs follow.
   void wrap_across_seam();
-  // Super-quadrics: pair k no longer touches: no spring, no force.
+  // Pair k no longer touches: no spring (drop_spring), and for super-quadrics no stored force.
+  inline void drop_spring(std::size_t k) {
+    pair_active_[k] = 0;
+    pair_xi_[k].setZero();
+  }
   inline void deactivate_pair(std::size_t k);
   // Super-quadrics: sum of the pair forces and torques on particle p, in increasing partner
   // index (spheres sum in the force walk, in the same order).
@@ -119,7 +124,7 @@ class Engine {
   std::vector<Contribution> contribution_;
   std::vector<std::uint8_t> contribution_on_;
   // One sphere pair evaluated: the contributions on a and on b (b_gets: b takes one; not for a
-  // particle touching its own image).
+  // particle touching its own image: on_b is then zero).
   struct PairEval {
     Contribution on_a, on_b;
     bool b_gets = true;
@@ -211,8 +216,7 @@ inline void Engine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b
 }
 
 inline void Engine::deactivate_pair(std::size_t k) {
-  pair_active_[k] = 0;
-  pair_xi_[k].setZero();
+  drop_spring(k);
   contribution_on_[incidence_.slot_i[k]] = 0;
   contribution_on_[incidence_.slot_j[k]] = 0;
 }
