@@ -20,41 +20,68 @@ struct Body {
   Mat3 R = Mat3::Identity();
 };
 
-// World support of a body in direction u: returns H(u), writes the support point and, if asked,
-// the Hessian of H (the radius-of-curvature tensor, world frame).
-double body_support(const Body& b, const Vec3& u, Vec3& p, Mat3* H) {
+// World support of a body in direction u: returns H(u) and writes the support point.
+double body_support(const Body& b, const Vec3& u, Vec3& p) {
   if (!b.shape) {
     p = b.x;
-    if (H) H->setZero();
     return u.dot(b.x);
   }
-  const Vec3 d = b.R.transpose() * u;
   Vec3 pl;
-  double h;
-  if (H) {
-    Mat3 Hl;
-    h = superquadric_support_hessian(*b.shape, d, pl, Hl);
-    *H = b.R * Hl * b.R.transpose();
-  } else {
-    h = superquadric_support_point(*b.shape, d, pl);
-  }
+  const double h = superquadric_support_point(*b.shape, b.R.transpose() * u, pl);
   p = b.x + b.R * pl;
   return h + u.dot(b.x);
 }
 
-// f(n) = H_A(-n) + H_B(n) with the deepest points and the Hessian of f.
+// One body's part of f at a direction: the direction queried in the body's frame (R^T (-n) for
+// A, R^T n for B) and the support function's curvature there (factored; coef = 0 for a point).
+struct Side {
+  Vec3 d = Vec3::Zero();
+  SupportCurvature k;
+};
+
+// f(n) = H_A(-n) + H_B(n) with the deepest points and what the Hessian of f is made of.
 struct Eval {
   Vec3 n = Vec3::UnitZ();
   double f = 0.0;
   Vec3 pA = Vec3::Zero(), pB = Vec3::Zero();
-  Mat3 M = Mat3::Zero();
+  Side sA, sB;
 };
 
+double side_support(const Body& b, const Vec3& u, Vec3& p, Side& side) {
+  if (!b.shape) {
+    p = b.x;
+    side = Side{};
+    return u.dot(b.x);
+  }
+  side.d = b.R.transpose() * u;
+  Vec3 pl;
+  const double h = superquadric_support_curvature(*b.shape, side.d, pl, side.k);
+  p = b.x + b.R * pl;
+  return h + u.dot(b.x);
+}
+
 void evaluate(const Body& A, const Body& B, const Vec3& n, Eval& e) {
-  Mat3 HA, HB;
   e.n = n;
-  e.f = body_support(A, -n, e.pA, &HA) + body_support(B, n, e.pB, &HB);
-  e.M = HA + HB;
+  e.f = side_support(A, -n, e.pA, e.sA) + side_support(B, n, e.pB, e.sB);
+}
+
+// A body's tangent vectors t1, t2 in its frame, and its part of the Hessian of f on them:
+// adds t_j^T H t_k to h00, h01, h11.
+struct SideTangents {
+  Vec3 r1 = Vec3::Zero(), r2 = Vec3::Zero();  // R^T t1, R^T t2
+};
+void add_side_hessian(const Body& b, const Side& side, const Vec3& t1, const Vec3& t2, SideTangents& st, double& h00,
+                      double& h01, double& h11) {
+  if (!b.shape) return;
+  st.r1 = b.R.transpose() * t1;
+  st.r2 = b.R.transpose() * t2;
+  const Vec3 a(b.shape->a_m, b.shape->b_m, b.shape->c_m);
+  const Vec3 u1 = a.cwiseProduct(st.r1), u2 = a.cwiseProduct(st.r2);
+  const Vec3& dg = side.k.diag;
+  const double s1 = side.k.sigma.dot(u1), s2 = side.k.sigma.dot(u2);
+  h00 += side.k.coef * (dg.dot(u1.cwiseProduct(u1)) - s1 * s1);
+  h11 += side.k.coef * (dg.dot(u2.cwiseProduct(u2)) - s2 * s2);
+  h01 += side.k.coef * (dg.dot(u1.cwiseProduct(u2)) - s1 * s2);
 }
 
 double min_half_extent(const SuperQuadric& s) { return std::min({s.a_m, s.b_m, s.c_m}); }
@@ -68,29 +95,32 @@ void tangent_basis(const Vec3& n, Vec3& t1, Vec3& t2) {
   t2 = n.cross(t1);
 }
 
-struct CuspCrossing {
-  double t = std::numeric_limits<double>::infinity();
-  int body = -1;      // 0: A, 1: B
-  int component = -1;
-};
-
 // Smallest t in (0, len] at which the geodesic cos t n + sin t d crosses a coordinate plane of a
-// blocky body's frame (A is probed in -n, B in +n); t = infinity if none. Components already on
-// a plane (|.| < 1e-10) are skipped: the point is there.
-CuspCrossing first_cusp_crossing(const Body& A, const Body& B, const Vec3& n, const Vec3& d, double len) {
-  CuspCrossing c;
+// blocky body's frame (A is probed in -n, B in +n); t = infinity if none. d = (v0 t1 + v1 t2) /
+// len, given in each body's frame by its tangents. Components already on a plane (|.| < 1e-10)
+// are skipped: the point is there. atan is monotonic, so the nearest crossing is found by its
+// tangent and only its angle is computed.
+double first_cusp_crossing(const Body& A, const Body& B, const Eval& e, const SideTangents tangents[2],
+                           const Eigen::Vector2d& v, double len) {
+  double best_a0 = 0.0, best_a1 = 0.0;  // |a0|, |a1| of the nearest crossing (a1 = 0: none yet)
   for (int body = 0; body < 2; ++body) {
     const Body& X = body == 0 ? A : B;
     if (!X.shape || !(X.shape->m > 2.0)) continue;
     const double sign = body == 0 ? -1.0 : 1.0;
-    const Vec3 a0 = sign * (X.R.transpose() * n), a1 = sign * (X.R.transpose() * d);
+    const Vec3& a0 = body == 0 ? e.sA.d : e.sB.d;
+    const Vec3 a1 = (sign / len) * (v[0] * tangents[body].r1 + v[1] * tangents[body].r2);
     for (int i = 0; i < 3; ++i) {
       if (std::abs(a0[i]) < 1e-10 || a0[i] * a1[i] >= 0.0) continue;  // moving away from the plane
-      const double t = std::atan2(std::abs(a0[i]), std::abs(a1[i]));  // a0 cos t + a1 sin t = 0
-      if (t <= len && t < c.t) c = CuspCrossing{t, body, i};
+      // a0 cos t + a1 sin t = 0 at tan t = |a0| / |a1|: nearer if that ratio is smaller.
+      if (best_a1 == 0.0 || std::abs(a0[i]) * best_a1 < best_a0 * std::abs(a1[i])) {
+        best_a0 = std::abs(a0[i]);
+        best_a1 = std::abs(a1[i]);
+      }
     }
   }
-  return c;
+  if (best_a1 == 0.0) return std::numeric_limits<double>::infinity();
+  const double t = std::atan2(best_a0, best_a1);
+  return t <= len ? t : std::numeric_limits<double>::infinity();
 }
 
 // From a point on the plane w_i = 0 of a blocky body X, the jump along the unit tangent d that
@@ -129,7 +159,7 @@ bool plane_jump(const Body& A, const Body& B, double L, NewtonResult& r) {
     const Body& X = body == 0 ? A : B;
     if (!X.shape || !(X.shape->m > 2.0)) continue;
     const double sign = body == 0 ? -1.0 : 1.0;
-    const Vec3 dl = sign * (X.R.transpose() * n);
+    const Vec3& dl = body == 0 ? r.e.sA.d : r.e.sB.d;  // sign R^T n
     for (int i = 0; i < 3; ++i) {
       if (std::abs(dl[i]) >= 1e-9) continue;
       Vec3 t = sign * X.R.col(i);
@@ -172,23 +202,36 @@ NewtonResult newton(const Body& A, const Body& B, const Vec3& n0, double L, cons
     tangent_basis(n, t1, t2);
     const Vec3 G = r.e.pB - r.e.pA;
     const Eigen::Vector2d g(t1.dot(G), t2.dot(G));
-    const Vec3 Mt1 = r.e.M * t1, Mt2 = r.e.M * t2;
+    SideTangents tangents[2];
+    double h00 = 0.0, h01 = 0.0, h11 = 0.0;
+    add_side_hessian(A, r.e.sA, t1, t2, tangents[0], h00, h01, h11);
+    add_side_hessian(B, r.e.sB, t1, t2, tangents[1], h00, h01, h11);
     Eigen::Matrix2d H;
-    H(0, 0) = t1.dot(Mt1) - r.e.f;
-    H(1, 1) = t2.dot(Mt2) - r.e.f;
-    H(0, 1) = H(1, 0) = 0.5 * (t1.dot(Mt2) + t2.dot(Mt1));
-    // Solve in the eigenbasis with |lambda| floored: always a descent direction and a
-    // non-negative decrement, also when the floored face Hessian makes H badly conditioned
-    // (the small eigenvalue is then only known to ~1e-16 of the large one).
+    H(0, 0) = h00 - r.e.f;
+    H(1, 1) = h11 - r.e.f;
+    H(0, 1) = H(1, 0) = h01;
+    // The model Hessian is H with its eigenvalues taken in magnitude and floored: always a
+    // descent direction and a non-negative decrement, also when the floored face Hessian makes
+    // H badly conditioned (the small eigenvalue is then only known to ~1e-16 of the large one).
+    // Where both eigenvalues are above the floor (near a minimum, nearly always) that is H
+    // itself and the step is the plain 2x2 solve; otherwise it is solved in the eigenbasis.
     const double mean = 0.5 * (H(0, 0) + H(1, 1));
-    const double dev = std::hypot(0.5 * (H(0, 0) - H(1, 1)), H(0, 1));
-    const double th = 0.5 * std::atan2(2.0 * H(0, 1), H(0, 0) - H(1, 1));
-    const Eigen::Vector2d e1(std::cos(th), std::sin(th)), e2(-std::sin(th), std::cos(th));
+    const double half_diff = 0.5 * (H(0, 0) - H(1, 1));
+    const double dev = std::sqrt(half_diff * half_diff + H(0, 1) * H(0, 1));
     const double floor_l = std::max(mu, 1e-10 * std::abs(mean + dev));
-    const double l1 = std::max(std::abs(mean + dev), floor_l), l2 = std::max(std::abs(mean - dev), floor_l);
-    const double g1 = e1.dot(g), g2 = e2.dot(g);
-    Eigen::Vector2d v = -(g1 / l1) * e1 - (g2 / l2) * e2;
-    r.decrement = 0.5 * (g1 * g1 / l1 + g2 * g2 / l2);
+    Eigen::Vector2d v;
+    if (mean - dev > floor_l) {
+      const double det = H(0, 0) * H(1, 1) - H(0, 1) * H(0, 1);
+      v = Eigen::Vector2d(H(0, 1) * g[1] - H(1, 1) * g[0], H(0, 1) * g[0] - H(0, 0) * g[1]) / det;
+      r.decrement = -0.5 * g.dot(v);
+    } else {
+      const double th = 0.5 * std::atan2(2.0 * H(0, 1), H(0, 0) - H(1, 1));
+      const Eigen::Vector2d e1(std::cos(th), std::sin(th)), e2(-std::sin(th), std::cos(th));
+      const double l1 = std::max(std::abs(mean + dev), floor_l), l2 = std::max(std::abs(mean - dev), floor_l);
+      const double g1 = e1.dot(g), g2 = e2.dot(g);
+      v = -(g1 / l1) * e1 - (g2 / l2) * e2;
+      r.decrement = 0.5 * (g1 * g1 / l1 + g2 * g2 / l2);
+    }
     if (!std::isfinite(r.decrement)) return r;
     if (r.decrement <= o.tolerance * L) {
       r.converged = true;
@@ -211,8 +254,7 @@ NewtonResult newton(const Body& A, const Body& B, const Vec3& n0, double L, cons
     // Where the step crosses a coordinate plane of a blocky body (the middle of a face), f has
     // a cusp: the quadratic model overshoots it and plain backtracking then zigzags across it
     // with linear convergence. So when the full step fails, the crossing point is tried first.
-    const CuspCrossing cross = first_cusp_crossing(A, B, n, dhat, len);
-    const double t_cross = cross.t;
+    double t_cross = -1.0;  // not yet computed: only needed when the full step fails
     double s = 1.0;
     bool accepted = false, tried_cross = false;
     Eval trial;
@@ -220,7 +262,9 @@ NewtonResult newton(const Body& A, const Body& B, const Vec3& n0, double L, cons
       for (int pass = 0; pass < 2 && !accepted; ++pass) {
         double t = s * len;
         if (pass == 1) {
-          if (tried_cross || !(t_cross < t)) break;
+          if (tried_cross) break;
+          if (t_cross < 0.0) t_cross = first_cusp_crossing(A, B, r.e, tangents, v, len);
+          if (!(t_cross < t)) break;
           tried_cross = true;
           t = t_cross;
         }
@@ -374,8 +418,8 @@ EpaResult epa(const Body& A, const Body& B, double L, const ShapeContactOptions&
   EpaResult r;
   auto support = [&](const Vec3& u, Vec3& w) {
     Vec3 pa, pb;
-    body_support(A, u, pa, nullptr);
-    body_support(B, -u, pb, nullptr);
+    body_support(A, u, pa);
+    body_support(B, -u, pb);
     w = pa - pb;
     return u.dot(w);
   };
@@ -471,7 +515,7 @@ EpaResult epa(const Body& A, const Body& B, double L, const ShapeContactOptions&
 Vec3 cold_start(const Body& A, const Body& B, const Vec3& centre_line) {
   Vec3 best = centre_line;
   Vec3 p;
-  double f_best = body_support(A, -best, p, nullptr) + body_support(B, best, p, nullptr);
+  double f_best = body_support(A, -best, p) + body_support(B, best, p);
   for (const Body* X : {&A, &B}) {
     if (!X->shape || !(X->shape->m > 2.0)) continue;
     const Vec3 c = X->R.transpose() * centre_line;
@@ -479,7 +523,7 @@ Vec3 cold_start(const Body& A, const Body& B, const Vec3& centre_line) {
     for (int i = 1; i < 3; ++i)
       if (std::abs(c[i]) > std::abs(c[k])) k = i;
     const Vec3 n = (c[k] < 0.0 ? -1.0 : 1.0) * X->R.col(k);
-    const double f = body_support(A, -n, p, nullptr) + body_support(B, n, p, nullptr);
+    const double f = body_support(A, -n, p) + body_support(B, n, p);
     if (f < f_best) {
       f_best = f;
       best = n;
@@ -680,7 +724,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Quat& 
 
   // Face: deepest point in -N, inside test on its projection.
   Vec3 pA;
-  const double f_face = body_support(bA, -N, pA, nullptr) + N.dot(v[0]);
+  const double f_face = body_support(bA, -N, pA) + N.dot(v[0]);
   if (!(f_face > 0.0)) return best;  // the particle lies wholly in front of the plane
   {
     bool inside = true;
@@ -717,7 +761,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Quat& 
     auto f_edge = [&](double th) {
       const Vec3 n = std::cos(th) * N + std::sin(th) * u;
       Vec3 p;
-      return body_support(bA, -n, p, nullptr) + n.dot(p0);
+      return body_support(bA, -n, p) + n.dot(p0);
     };
     double fe;
     const double th = scan_minimise(f_edge, 0.0, pi, 8, 1e-10, fe);
@@ -733,7 +777,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Quat& 
     if (th < 1e-8 || th > pi - 1e-8 || fe >= f_best) continue;
     const Vec3 n = std::cos(th) * N + std::sin(th) * u;
     Vec3 p;
-    body_support(bA, -n, p, nullptr);
+    body_support(bA, -n, p);
     const double t = (p - p0).dot(e) / e2;
     if (t < 0.0 || t > 1.0) continue;  // the minimum belongs to a vertex
     f_best = fe;
@@ -786,6 +830,13 @@ void count_contact(ContactCounters& counters, const ShapeContact& c) {
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, const Quat& qA, const SuperQuadric& B,
                                        const Vec3& xB, const Quat& qB, const ShapeContactOptions& o,
                                        const Vec3* warm_start, ContactCounters* counters) {
+  return superquadric_pair_contact(A, xA, qA.normalized().toRotationMatrix(), B, xB, qB.normalized().toRotationMatrix(),
+                                   o, warm_start, counters);
+}
+
+ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, const Mat3& RA, const SuperQuadric& B,
+                                       const Vec3& xB, const Mat3& RB, const ShapeContactOptions& o,
+                                       const Vec3* warm_start, ContactCounters* counters) {
   ShapeContact c;
   const Vec3 d = xA - xB;  // work relative to B's centre: positions far from the origin lose no digits
   const double r_sum = box_radius(A) + box_radius(B);
@@ -797,12 +848,10 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
     c.overlap_m = A.a_m + B.a_m - dn;
     c.touching = c.overlap_m > 0.0;
     c.point_m = xA - (A.a_m - 0.5 * c.overlap_m) * c.normal;
-    c.warm_start = qA.normalized().conjugate() * c.normal;
+    c.warm_start = RA.transpose() * c.normal;
     if (counters) count_contact(*counters, c);
     return c;
   }
-  const Mat3 RA = qA.normalized().toRotationMatrix();
-  const Mat3 RB = qB.normalized().toRotationMatrix();
   if (boxes_separated(Vec3(A.a_m, A.b_m, A.c_m), RA, Vec3(B.a_m, B.b_m, B.c_m), RB, -d)) return c;
   const Body bA{&A, d, RA};
   const Body bB{&B, Vec3::Zero(), RB};

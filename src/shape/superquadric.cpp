@@ -34,10 +34,12 @@ SupportCore support_core(const SuperQuadric& s, const Vec3& d) {
   const double q = s.m / (s.m - 1.0);
   c.q = q;
   Vec3 t;
-  // The largest term is exactly 1 (pow(1, q) = 1): skip its power.
-  for (int i = 0; i < 3; ++i) t[i] = aw[i] == wmax ? 1.0 : aw[i] > 0.0 ? std::pow(aw[i] / wmax, q) : 0.0;
+  // The largest term is exactly 1 (pow(1, q) = 1): skip its power. Powers as exp2(q log2 x):
+  // within ~1e-15 of pow (a few ulp) at two thirds of its cost, and as portable (glibc).
+  for (int i = 0; i < 3; ++i)
+    t[i] = aw[i] == wmax ? 1.0 : aw[i] > 0.0 ? std::exp2(q * std::log2(aw[i] / wmax)) : 0.0;
   const double sum = t.sum();  // >= 1: the largest term is exactly 1
-  c.h = wmax * std::pow(sum, 1.0 / q);
+  c.h = wmax * std::exp2(std::log2(sum) / q);
   for (int i = 0; i < 3; ++i) {
     c.omega[i] = aw[i] / c.h;
     // (|w_i|/h)^(q-1) = (|w_i|/h)^q / (|w_i|/h) and (|w_i|/h)^q = t_i / sum: no further pow.
@@ -129,31 +131,39 @@ double superquadric_support_point(const SuperQuadric& s, const Vec3& d, Vec3& po
   return c.h;
 }
 
-double superquadric_support_hessian(const SuperQuadric& s, const Vec3& d, Vec3& point, Eigen::Matrix3d& H,
-                                    double floor) {
+double superquadric_support_curvature(const SuperQuadric& s, const Vec3& d, Vec3& point, SupportCurvature& k,
+                                      double floor) {
   const SupportCore c = support_core(s, d);
-  const Vec3 a = half_extents(s);
-  point = a.cwiseProduct(c.sigma);
+  point = half_extents(s).cwiseProduct(c.sigma);
   if (!(c.h > 0.0)) {
-    H.setZero();
+    k = SupportCurvature{};
     return 0.0;
   }
   // Hessian in w: ((q-1)/h) [diag((|w_i|/h)^(q-2)) - sigma sigma^T]; then D_a . D_a for d.
-  Vec3 diag;
   for (int i = 0; i < 3; ++i) {
     const double om = c.omega[i];
     if (c.q == 2.0)
-      diag[i] = 1.0;
+      k.diag[i] = 1.0;
     else if (om >= floor)
-      diag[i] = std::abs(c.sigma[i]) / om;
+      k.diag[i] = std::abs(c.sigma[i]) / om;
     else
-      diag[i] = std::pow(floor, c.q - 2.0);
+      k.diag[i] = std::pow(floor, c.q - 2.0);
   }
-  Eigen::Matrix3d Hw = diag.asDiagonal();
-  Hw -= c.sigma * c.sigma.transpose();
-  Hw *= (c.q - 1.0) / c.h;
-  H = a.asDiagonal() * Hw * a.asDiagonal();
+  k.sigma = c.sigma;
+  k.coef = (c.q - 1.0) / c.h;
   return c.h;
+}
+
+double superquadric_support_hessian(const SuperQuadric& s, const Vec3& d, Vec3& point, Eigen::Matrix3d& H,
+                                    double floor) {
+  SupportCurvature k;
+  const double h = superquadric_support_curvature(s, d, point, k, floor);
+  const Vec3 a = half_extents(s);
+  Eigen::Matrix3d Hw = k.diag.asDiagonal();
+  Hw -= k.sigma * k.sigma.transpose();
+  Hw *= k.coef;
+  H = a.asDiagonal() * Hw * a.asDiagonal();
+  return h;
 }
 
 }  // namespace wearstep

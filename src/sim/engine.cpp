@@ -36,6 +36,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     t_new_.assign(n_, Vec3::Zero());
     shape_.resize(n_);
     q_.resize(n_);
+    rot_.resize(n_);
     omega_body_.assign(n_, Vec3::Zero());
     w_half_.assign(n_, Vec3::Zero());
     drift_m_.assign(n_, Vec3::Zero());
@@ -43,6 +44,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     for (std::size_t p = 0; p < n_; ++p) {
       shape_[p] = particle_shape(P, p);
       q_[p] = particle_orientation(P, p);
+      rot_[p] = q_[p].normalized().toRotationMatrix();
     }
     thread_counters_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
   }

@@ -56,7 +56,7 @@ void Engine::compute_pair_forces_sq() {
         }
       }
       const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
-      const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], q_[a], shape_[b], P.x_m[b], q_[b], opts, warm, &cc);
+      const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], rot_[a], shape_[b], P.x_m[b], rot_[b], opts, warm, &cc);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (!c.touching) {
         // f < 0 at the reported direction proves a gap of -f (less a margin for rounding).
@@ -128,7 +128,8 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
       still_wall(scene_.has_floor && x.z() < R,
                  [&] { return superquadric_plane_contact(shape_[p], x, q_[p], Vec3::Zero(), Vec3::UnitZ()); },
                  xi_floor_[p], floor_active_[p]);
-      still_wall(scene_.has_cylinder && std::hypot(x.x(), x.y()) + R > scene_.bowl_radius_m,
+      const double reach = scene_.bowl_radius_m - R;  // the cylinder is in reach beyond this radius
+      still_wall(scene_.has_cylinder && (reach <= 0.0 || x.x() * x.x() + x.y() * x.y() > reach * reach),
                  [&] { return superquadric_cylinder_inner_contact(shape_[p], x, q_[p], scene_.bowl_radius_m); },
                  xi_cyl_[p], cyl_active_[p]);
       // Blade.
@@ -170,11 +171,15 @@ void Engine::step_superquadric(double blade_angle_after_rad) {
     const Vec3& I = P.inertia_kg_m2[p];
     rotation_drift(rs, I, P.torque_N_m[p], dt);
     {
-      // Angle of the drift's rotation, 2 atan2(|v|, |w|) of q_old^-1 q_new (accurate when small).
+      // Bound on the angle of the drift's rotation q_old^-1 q_new, 2 atan2(|v|, |w|) <= 2 |v| / |w|
+      // (a step turns a particle by far less than a radian; the exact angle past 0.1 of |w|).
       const Quat dq = q_[p].conjugate() * rs.q;
-      turn_rad_[p] = 2.0 * std::atan2(dq.vec().norm(), std::abs(dq.w())) * (1.0 + 1e-9) + 1e-15;
+      const double sv = dq.vec().norm(), cw = std::abs(dq.w());
+      const double angle = sv < 0.1 * cw ? 2.0 * sv / cw : 2.0 * std::atan2(sv, cw);
+      turn_rad_[p] = angle * (1.0 + 1e-9) + 1e-15;
     }
     q_[p] = rs.q;
+    rot_[p] = rs.q.normalized().toRotationMatrix();
     omega_body_[p] = rs.omega_body_rad_s;
     w_half_[p] = rs.q * rs.omega_body_rad_s;
     w_pred_[p] = rs.q * rotation_predict_omega_body(rs, I, P.torque_N_m[p], dt);

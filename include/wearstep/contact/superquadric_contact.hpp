@@ -75,6 +75,12 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
                                        const SuperQuadric& B, const Vec3& xB_m, const Quat& qB,
                                        const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
                                        ContactCounters* counters = nullptr);
+// The same with the orientations as rotation matrices (body to world, orthonormal), for callers
+// that keep them per particle.
+ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, const Eigen::Matrix3d& RA,
+                                       const SuperQuadric& B, const Vec3& xB_m, const Eigen::Matrix3d& RB,
+                                       const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
+                                       ContactCounters* counters = nullptr);
 
 // Half-space wall {p : (p - plane_point) . n < 0}, n its outward unit normal (towards the
 // particle). Closed form: the deepest point is the support point in -n; overlap is its depth

@@ -73,4 +73,15 @@ double superquadric_support_point(const SuperQuadric& s, const Vec3& d_local, Ve
 double superquadric_support_hessian(const SuperQuadric& s, const Vec3& d_local, Vec3& point_local_m,
                                     Eigen::Matrix3d& hessian_m, double floor = 1e-12);
 
+// The same Hessian in factored form, H = coef D_a (diag(diag) - sigma sigma^T) D_a with D_a =
+// diag(a, b, c): a quadratic form u^T H v then costs a few products instead of the matrix.
+// Zero coef (and H = 0) where d = 0.
+struct SupportCurvature {
+  double coef = 0.0;          // (q - 1) / h, q = m / (m - 1)
+  Vec3 diag = Vec3::Zero();   // (|w_i| / h)^(q - 2), floored as above
+  Vec3 sigma = Vec3::Zero();  // gradient of h in w = D_a d
+};
+double superquadric_support_curvature(const SuperQuadric& s, const Vec3& d_local, Vec3& point_local_m,
+                                      SupportCurvature& curvature, double floor = 1e-12);
+
 }  // namespace wearstep

@@ -165,6 +165,7 @@ class Engine {
   bool sq_ = false;
   std::vector<SuperQuadric> shape_;
   std::vector<Quat> q_;
+  std::vector<Eigen::Matrix3d> rot_;  // q_ as a rotation matrix (body to world), set with q_ in the drift
   std::vector<Vec3> omega_body_;
   std::vector<Vec3> w_half_;
   // This step's drift of each super-quadric: displacement and rotation angle (bounds the change
