@@ -49,6 +49,10 @@ file(GLOB WEARSTEP_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(wearstep ${WEARSTEP_CLI_SOURCES})
 target_link_libraries(wearstep PRIVATE wearstep_io wearstep_wear wearstep_warnings)
 
+# Benchmark of the super-quadric pair search alone, on the pairs of a checkpoint (tools/).
+add_executable(wearstep_sq_search_bench tools/sq_search_bench.cpp)
+target_link_libraries(wearstep_sq_search_bench PRIVATE wearstep_io wearstep_warnings)
+
 if(WEARSTEP_BUILD_TESTS)
   enable_testing()
   find_package(Catch2 2.13 REQUIRED)

@@ -1,0 +1,155 @@
+// Super-quadric pair search benchmark: times superquadric_pair_contact on the pairs of a
+// checkpoint, with the warm starts stored there, as the engine's next step would search them.
+//
+//   build/wearstep_sq_search_bench CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin]
+//
+// The pairs are the checkpoint's pair histories (every pair whose bounding spheres overlapped
+// at the last step), moved one time step ahead (x + v dt, turned by omega dt), whose bounding
+// spheres still overlap; pairs the engine would skip on a
+// certified gap are searched too, so this is the narrow phase alone, at the tolerances of the
+// run's case. Prints the mean time per search (best of REPEATS passes: the machine is noisy),
+// the touching fraction and Newton iterations per search.
+//
+// RESULTS.bin compares two builds: if the file does not exist the overlaps and normals are
+// written to it; if it does, they are compared with it (same pairs, same order): bit-identical
+// count, verdicts that differ, and the largest overlap and normal differences of pairs that
+// touch in both, relative to the pair's smallest half-extent.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "wearstep/contact/superquadric_contact.hpp"
+#include "wearstep/core/error.hpp"
+#include "wearstep/io/case.hpp"
+#include "wearstep/io/checkpoint.hpp"
+#include "wearstep/physics/rotation.hpp"
+#include "wearstep/state/state.hpp"
+
+using namespace wearstep;
+
+namespace {
+
+struct Search {
+  SuperQuadric A, B;
+  Vec3 xA, xB, warm;
+  Quat qA, qB;
+};
+
+double smallest_half_extent(const Search& s) {
+  return std::min({s.A.a_m, s.A.b_m, s.A.c_m, s.B.a_m, s.B.b_m, s.B.c_m});
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "-h" || std::string(argv[1]) == "--help") {
+    std::fprintf(stderr, "usage: %s CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin]\n", argv[0]);
+    return argc < 2 ? 2 : 0;
+  }
+  try {
+    const State s = read_checkpoint(argv[1]);
+    const int repeats = argc > 2 ? std::max(1, std::stoi(argv[2])) : 7;
+    const Case c = parse_case_text(s.case_text, std::string(argv[1]) + ":/case");
+    if (!c.particles.superquadric()) {
+      std::fprintf(stderr, "%s: particles.shape is %s; this benchmark needs super-quadrics\n", argv[1],
+                   c.particles.shape.c_str());
+      return 2;
+    }
+    ShapeContactOptions o;
+    o.tolerance = c.superquadric.tolerance;
+    o.max_iterations = static_cast<int>(c.superquadric.max_iterations);
+    o.max_fallback_iterations = static_cast<int>(c.superquadric.fallback_max_iterations);
+
+    // One drift ahead, as the engine's next step sees them: x + v dt, orientation turned by
+    // omega dt (the stored warm starts are the converged normals of the stored positions).
+    ParticleArrays P = s.particles;
+    const double dt = s.clock.dt_s;
+    for (std::size_t i = 0; i < P.id.size(); ++i) {
+      P.x_m[i] += dt * P.v_m_s[i];
+      const Quat q = (quat_exp(dt * P.omega_rad_s[i]) * particle_orientation(P, i)).normalized();
+      P.orientation[i] = Vec4(q.w(), q.x(), q.y(), q.z());
+    }
+    std::unordered_map<std::int64_t, std::size_t> index;
+    for (std::size_t i = 0; i < P.id.size(); ++i) index[P.id[i]] = i;
+    std::vector<Search> searches;
+    const auto& H = s.pair_history;
+    for (std::size_t h = 0; h < H.id_a.size(); ++h) {
+      const std::size_t a = index.at(H.id_a[h]), b = index.at(H.id_b[h]);
+      const double r = P.radius_m[a] + P.radius_m[b];
+      if (!((P.x_m[a] - P.x_m[b]).squaredNorm() < r * r)) continue;
+      searches.push_back(Search{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b],
+                                h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero(), particle_orientation(P, a),
+                                particle_orientation(P, b)});
+    }
+    if (searches.empty()) {
+      std::fprintf(stderr, "%s: no pair of overlapping bounding spheres in the checkpoint\n", argv[1]);
+      return 2;
+    }
+
+    std::vector<ShapeContact> out(searches.size());
+    double best_ns = 1e300;
+    for (int rep = 0; rep < repeats; ++rep) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (std::size_t i = 0; i < searches.size(); ++i) {
+        const Search& x = searches[i];
+        const Vec3* warm = x.warm.squaredNorm() > 0.0 ? &x.warm : nullptr;
+        out[i] = superquadric_pair_contact(x.A, x.xA, x.qA, x.B, x.xB, x.qB, o, warm);
+      }
+      const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
+      best_ns = std::min(best_ns, ns / static_cast<double>(searches.size()));
+    }
+    std::int64_t touching = 0, iterations = 0, fallbacks = 0;
+    for (const ShapeContact& r : out) {
+      touching += r.touching ? 1 : 0;
+      iterations += r.iterations;
+      fallbacks += r.used_fallback ? 1 : 0;
+    }
+    const double n = static_cast<double>(searches.size());
+    std::printf("%zu pair searches: %.1f ns each (best of %d), touching %.3f, %.3f Newton iterations each, "
+                "fallback %.3g%%\n",
+                searches.size(), best_ns, repeats, touching / n, iterations / n, 100.0 * fallbacks / n);
+
+    if (argc > 3) {
+      const std::string path = argv[3];
+      std::ifstream in(path, std::ios::binary);
+      if (!in) {
+        std::ofstream f(path, std::ios::binary);
+        for (const ShapeContact& r : out) {
+          const double v[4] = {r.overlap_m, r.normal.x(), r.normal.y(), r.normal.z()};
+          f.write(reinterpret_cast<const char*>(v), sizeof v);
+        }
+        if (!f) throw Error("cannot write " + path);
+        std::printf("results written to %s\n", path.c_str());
+        return 0;
+      }
+      std::int64_t same = 0, verdicts = 0, compared = 0;
+      double worst_overlap = 0.0, worst_normal = 0.0;
+      for (std::size_t i = 0; i < out.size(); ++i) {
+        double v[4];
+        if (!in.read(reinterpret_cast<char*>(v), sizeof v)) throw Error(path + ": fewer results than pairs");
+        const ShapeContact& r = out[i];
+        if (v[0] == r.overlap_m && v[1] == r.normal.x() && v[2] == r.normal.y() && v[3] == r.normal.z()) ++same;
+        if ((v[0] > 0.0) != r.touching) ++verdicts;
+        if (v[0] > 0.0 && r.touching) {
+          ++compared;
+          const double L = smallest_half_extent(searches[i]);
+          worst_overlap = std::max(worst_overlap, std::abs(v[0] - r.overlap_m) / L);
+          worst_normal = std::max(worst_normal, (Vec3(v[1], v[2], v[3]) - r.normal).norm());
+        }
+      }
+      std::printf("against %s: %lld of %zu bit-identical, %lld verdicts differ, over %lld touching in both: "
+                  "largest |overlap difference| %.3g of the smallest half-extent, largest normal difference %.3g\n",
+                  path.c_str(), static_cast<long long>(same), out.size(), static_cast<long long>(verdicts),
+                  static_cast<long long>(compared), worst_overlap, worst_normal);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
