@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "wearstep/core/small_angle.hpp"
 #include "wearstep/physics/rotation.hpp"
 
 using namespace wearstep;
@@ -211,4 +212,36 @@ TEST_CASE("rotation: symmetric top precesses at (I3 - I1) w3 / I1 in the body fr
   }
   std::printf("rotation: symmetric top worst body-omega error %.3e (Omega = %.3f rad/s)\n", worst, Omega);
   CHECK(worst < 1e-4);
+}
+
+TEST_CASE("rotation: small-angle series and quat_exp agree with long-double cos and sin to rounding",
+          "[physics][rotation]") {
+  // The series of core/small_angle.hpp stand in for libm up to t^2 = small_angle_x_max; the
+  // reference is libm in long double (64-bit mantissa), so a difference above a few double ulp
+  // would be the series' own error.
+  double worst_cos = 0.0, worst_sinc = 0.0, worst_quat = 0.0;
+  for (int k = 0; k <= 2000; ++k) {
+    const double t = 0.05 * k / 2000.0;  // 0 .. 0.05: the whole range the series are used for
+    const double x = t * t;
+    if (x > small_angle_x_max) continue;
+    const long double tl = t;
+    const long double c_ref = std::cos(tl), sinc_ref = k == 0 ? 1.0L : std::sin(tl) / tl;
+    worst_cos = std::max(worst_cos, double(std::fabs((cos_series(x) - c_ref) / c_ref)));
+    worst_sinc = std::max(worst_sinc, double(std::fabs((sinc_series(x) - sinc_ref) / sinc_ref)));
+    // quat_exp of a turn by 2t (half angle t) about a skew axis, on both sides of the switch
+    // to libm at half angle 0.05.
+    for (const double scale : {1.0, 1.02}) {
+      const long double half = tl * scale;
+      const Vec3 axis = Vec3(1.0, -2.0, 0.5).normalized();
+      const Quat q = quat_exp(double(2.0L * half) * axis);
+      const long double s_ref = std::sin(half), c_q = std::cos(half);
+      const double err = std::max({double(std::fabs(q.w() - c_q)), double(std::fabs(q.x() - s_ref * axis.x())),
+                                   double(std::fabs(q.y() - s_ref * axis.y())), double(std::fabs(q.z() - s_ref * axis.z()))});
+      worst_quat = std::max(worst_quat, err);
+    }
+  }
+  INFO("worst relative error: cos " << worst_cos << ", sin t / t " << worst_sinc << "; quat_exp abs " << worst_quat);
+  CHECK(worst_cos <= 3e-16);
+  CHECK(worst_sinc <= 3e-16);
+  CHECK(worst_quat <= 5e-16);
 }

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "wearstep/core/error.hpp"
+#include "wearstep/core/small_angle.hpp"
 
 namespace wearstep {
 
@@ -268,7 +269,9 @@ NewtonResult newton(const Body& A, const Body& B, const Vec3& n0, double L, cons
           tried_cross = true;
           t = t_cross;
         }
-        const Vec3 nt = (std::cos(t) * n + std::sin(t) * dhat).normalized();
+        const double t2 = t * t;
+        const Vec3 nt = t2 <= small_angle_x_max ? (cos_series(t2) * n + (t * sinc_series(t2)) * dhat).normalized()
+                                                : (std::cos(t) * n + std::sin(t) * dhat).normalized();
         evaluate(A, B, nt, trial);
         if (trial.f < 0.0) {
           r.e = trial;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "wearstep/core/small_angle.hpp"
+
 namespace wearstep {
 
 namespace {
@@ -14,9 +16,10 @@ constexpr int kCorrectors = 3;
 Quat quat_exp(const Vec3& phi) {
   const double a2 = phi.squaredNorm();
   double c, s_over;  // cos(a/2), sin(a/2)/a
-  if (a2 < 1e-8) {   // series: error below 1e-20 relative here
-    c = 1.0 - a2 / 8.0 + a2 * a2 / 384.0;
-    s_over = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0;
+  if (0.25 * a2 <= small_angle_x_max) {  // the series, no libm call (core/small_angle.hpp)
+    const double x = 0.25 * a2;
+    c = cos_series(x);
+    s_over = 0.5 * sinc_series(x);
   } else {
     const double a = std::sqrt(a2);
     c = std::cos(0.5 * a);

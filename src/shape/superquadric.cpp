@@ -31,19 +31,33 @@ SupportCore support_core(const SuperQuadric& s, const Vec3& d) {
     c.omega = aw / c.h;
     return c;
   }
-  const double q = s.m / (s.m - 1.0);
+  // With r_i = |w_i| / wmax, e_i = r_i^(q-1) and the sum S = sum r_i^q = sum e_i r_i (>= 1: the
+  // largest term is exactly 1): h = wmax S^(1/q), and (|w_i|/h)^(q-1) = e_i S^(-1/m) since
+  // (q-1)/q = 1/m. Powers as exp2(x log2 r), within a few ulp of pow at two thirds of its cost;
+  // two divisions for the exponents and two for the scales, none per component.
+  const double inv_m = 1.0 / s.m, qm1 = 1.0 / (s.m - 1.0), q = 1.0 + qm1;
   c.q = q;
-  Vec3 t;
-  // The largest term is exactly 1 (pow(1, q) = 1): skip its power. Powers as exp2(q log2 x):
-  // within ~1e-15 of pow (a few ulp) at two thirds of its cost, and as portable (glibc).
-  for (int i = 0; i < 3; ++i)
-    t[i] = aw[i] == wmax ? 1.0 : aw[i] > 0.0 ? std::exp2(q * std::log2(aw[i] / wmax)) : 0.0;
-  const double sum = t.sum();  // >= 1: the largest term is exactly 1
-  c.h = wmax * std::exp2(std::log2(sum) / q);
+  const double inv_wmax = 1.0 / wmax;
+  Vec3 e;
+  double sum = 0.0;
   for (int i = 0; i < 3; ++i) {
-    c.omega[i] = aw[i] / c.h;
-    // (|w_i|/h)^(q-1) = (|w_i|/h)^q / (|w_i|/h) and (|w_i|/h)^q = t_i / sum: no further pow.
-    const double mag = c.omega[i] > 0.0 ? (t[i] / sum) / c.omega[i] : 0.0;
+    if (aw[i] == wmax) {
+      e[i] = 1.0;
+      sum += 1.0;
+    } else if (aw[i] > 0.0) {
+      const double r = aw[i] * inv_wmax;
+      e[i] = std::exp2(qm1 * std::log2(r));
+      sum += e[i] * r;
+    } else {
+      e[i] = 0.0;
+    }
+  }
+  const double k = std::exp2(-inv_m * std::log2(sum));  // S^(-1/m)
+  c.h = wmax * (k * sum);                                // wmax S^(1/q)
+  const double inv_h = 1.0 / c.h;
+  for (int i = 0; i < 3; ++i) {
+    c.omega[i] = aw[i] * inv_h;
+    const double mag = e[i] * k;
     c.sigma[i] = w[i] < 0.0 ? -mag : mag;
   }
   return c;
