@@ -37,7 +37,8 @@ namespace {
 struct Search {
   SuperQuadric A, B;
   Vec3 xA, xB, warm;
-  Quat qA, qB;
+  Eigen::Matrix3d RA, RB;
+  bool touched = false;  // a tangential spring: the pair touched at the checkpoint's step
 };
 
 double smallest_half_extent(const Search& s) {
@@ -83,8 +84,9 @@ int main(int argc, char** argv) {
       const double r = P.radius_m[a] + P.radius_m[b];
       if (!((P.x_m[a] - P.x_m[b]).squaredNorm() < r * r)) continue;
       searches.push_back(Search{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b],
-                                h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero(), particle_orientation(P, a),
-                                particle_orientation(P, b)});
+                                h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero(),
+                                particle_orientation(P, a).normalized().toRotationMatrix(),
+                                particle_orientation(P, b).normalized().toRotationMatrix(), H.xi_m[h].squaredNorm() > 0.0});
     }
     if (searches.empty()) {
       std::fprintf(stderr, "%s: no pair of overlapping bounding spheres in the checkpoint\n", argv[1]);
@@ -98,10 +100,31 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < searches.size(); ++i) {
         const Search& x = searches[i];
         const Vec3* warm = x.warm.squaredNorm() > 0.0 ? &x.warm : nullptr;
-        out[i] = superquadric_pair_contact(x.A, x.xA, x.qA, x.B, x.xB, x.qB, o, warm);
+        out[i] = superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, warm, nullptr, x.touched);
       }
       const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
       best_ns = std::min(best_ns, ns / static_cast<double>(searches.size()));
+    }
+    // The same, split by outcome: searches that find a contact cost more than those that prove
+    // a gap (the engine skips most of the latter on a certified gap, so its mix has more of the former).
+    double split_ns[2] = {1e300, 1e300};
+    for (int kind = 0; kind < 2; ++kind) {
+      std::vector<std::size_t> subset;
+      for (std::size_t i = 0; i < searches.size(); ++i)
+        if (out[i].touching == (kind == 1)) subset.push_back(i);
+      if (subset.empty()) continue;
+      for (int rep = 0; rep < repeats; ++rep) {
+        double sink = 0.0;
+        const auto t0 = std::chrono::steady_clock::now();
+        for (const std::size_t i : subset) {
+          const Search& x = searches[i];
+          const Vec3* warm = x.warm.squaredNorm() > 0.0 ? &x.warm : nullptr;
+          sink += superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, warm, nullptr, x.touched).overlap_m;
+        }
+        const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
+        if (sink == 12345.678) std::printf(" ");  // keeps the loop
+        split_ns[kind] = std::min(split_ns[kind], ns / static_cast<double>(subset.size()));
+      }
     }
     std::int64_t touching = 0, iterations = 0, fallbacks = 0;
     for (const ShapeContact& r : out) {
@@ -113,6 +136,7 @@ int main(int argc, char** argv) {
     std::printf("%zu pair searches: %.1f ns each (best of %d), touching %.3f, %.3f Newton iterations each, "
                 "fallback %.3g%%\n",
                 searches.size(), best_ns, repeats, touching / n, iterations / n, 100.0 * fallbacks / n);
+    std::printf("  touching: %.1f ns each; not touching: %.1f ns each\n", split_ns[1], split_ns[0]);
 
     if (argc > 3) {
       const std::string path = argv[3];

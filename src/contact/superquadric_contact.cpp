@@ -839,7 +839,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
 
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, const Mat3& RA, const SuperQuadric& B,
                                        const Vec3& xB, const Mat3& RB, const ShapeContactOptions& o,
-                                       const Vec3* warm_start, ContactCounters* counters) {
+                                       const Vec3* warm_start, ContactCounters* counters, bool touched_last_step) {
   ShapeContact c;
   const Vec3 d = xA - xB;  // work relative to B's centre: positions far from the origin lose no digits
   const double r_sum = box_radius(A) + box_radius(B);
@@ -855,7 +855,11 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
     if (counters) count_contact(*counters, c);
     return c;
   }
-  if (boxes_separated(Vec3(A.a_m, A.b_m, A.c_m), RA, Vec3(B.a_m, B.b_m, B.c_m), RB, -d)) return c;
+  // The box test only pays for pairs that are likely apart: one that touched last step is
+  // settled faster by Newton from its warm start.
+  if (!(warm_start && touched_last_step) &&
+      boxes_separated(Vec3(A.a_m, A.b_m, A.c_m), RA, Vec3(B.a_m, B.b_m, B.c_m), RB, -d))
+    return c;
   const Body bA{&A, d, RA};
   const Body bB{&B, Vec3::Zero(), RB};
   const double L = std::min(min_half_extent(A), min_half_extent(B));

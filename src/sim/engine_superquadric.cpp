@@ -39,8 +39,8 @@ void Engine::compute_pair_forces_sq() {
       // alone, not on when the list was rebuilt, and the checkpoint stores them all.
       if (!(d.squaredNorm() < r_sum * r_sum)) {
         if (pair_active_[k]) deactivate_pair(k);
-        pair_warm_[k].setZero();
-        pair_gap_[k] = 0.0;
+        if (pair_gap_[k] != 0.0) pair_gap_[k] = 0.0;  // (written only when set: most pairs stay apart)
+        if (pair_warm_[k].squaredNorm() != 0.0) pair_warm_[k].setZero();
         continue;
       }
       // Certified gap: a separation g proven along some direction n shrinks by at most the
@@ -56,7 +56,8 @@ void Engine::compute_pair_forces_sq() {
         }
       }
       const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
-      const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], rot_[a], shape_[b], P.x_m[b], rot_[b], opts, warm, &cc);
+      const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], rot_[a], shape_[b], P.x_m[b], rot_[b], opts, warm, &cc,
+                                                       pair_active_[k] != 0);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (!c.touching) {
         // f < 0 at the reported direction proves a gap of -f (less a margin for rounding).

@@ -76,11 +76,13 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
                                        const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
                                        ContactCounters* counters = nullptr);
 // The same with the orientations as rotation matrices (body to world, orthonormal), for callers
-// that keep them per particle.
+// that keep them per particle. touched_last_step (with a warm start): the pair touched at the
+// previous step, so the oriented-box rejection is skipped (it would cost more than it saves);
+// the contact found is the same, only a separation is then proven by Newton instead of the boxes.
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, const Eigen::Matrix3d& RA,
                                        const SuperQuadric& B, const Vec3& xB_m, const Eigen::Matrix3d& RB,
                                        const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
-                                       ContactCounters* counters = nullptr);
+                                       ContactCounters* counters = nullptr, bool touched_last_step = false);
 
 // Half-space wall {p : (p - plane_point) . n < 0}, n its outward unit normal (towards the
 // particle). Closed form: the deepest point is the support point in -n; overlap is its depth
