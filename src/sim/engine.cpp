@@ -30,15 +30,12 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
   hits_.resize(n_ * max_blade_contacts_per_particle);
   sq_ = scene.superquadric;
   if (sq_) {
-    v_pred_.assign(n_, Vec3::Zero());
-    w_pred_.assign(n_, Vec3::Zero());
     f_new_.assign(n_, Vec3::Zero());
     t_new_.assign(n_, Vec3::Zero());
     shape_.resize(n_);
     q_.resize(n_);
     rot_.resize(n_);
     omega_body_.assign(n_, Vec3::Zero());
-    w_half_.assign(n_, Vec3::Zero());
     drift_m_.assign(n_, Vec3::Zero());
     turn_rad_.assign(n_, 0.0);
     for (std::size_t p = 0; p < n_; ++p) {
@@ -54,7 +51,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
       throw Error("half bowl: the scene has no triangle pairing for the blade");
     wrapped_.assign(n_, 0);
   }
-  if (!sq_) kin_.resize(n_);
+  kin_.resize(n_);
 
   rebuild_neighbours();
   // Pair histories: both lists are sorted by (a, b, image); walk them together.

@@ -20,7 +20,6 @@
 namespace wearstep {
 
 void Engine::compute_pair_forces_sq() {
-  const auto& P = s_.particles;
   const ShapeContactOptions& opts = scene_.sq_options;
   const std::size_t m = pairs_.size();
   std::int64_t touching = 0;
@@ -31,8 +30,10 @@ void Engine::compute_pair_forces_sq() {
 #pragma omp for schedule(static)
     for (std::size_t k = 0; k < m; ++k) {
       const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
-      const Vec3 d = P.x_m[a] - P.x_m[b];
-      const double r_sum = P.radius_m[a] + P.radius_m[b];  // bounding spheres
+      const Kinematics& ka = kin_[static_cast<std::size_t>(a)];
+      const Kinematics& kb = kin_[static_cast<std::size_t>(b)];
+      const Vec3 d = ka.x_m - kb.x_m;
+      const double r_sum = ka.radius_m + kb.radius_m;  // bounding spheres
       // Warm starts are kept exactly while the bounding spheres overlap (touching or not: a
       // separating direction found last step usually proves separation again at once). Such
       // pairs are always in the neighbour list, so the warm starts depend on the trajectory
@@ -48,15 +49,15 @@ void Engine::compute_pair_forces_sq() {
       // point of a body moves further). While the gap outlasts that motion the pair cannot
       // touch, and the search is skipped (warm start kept as it is).
       if (pair_gap_[k] > 0.0) {
-        const double motion = ((drift_m_[a] - drift_m_[b]).norm() + P.radius_m[a] * turn_rad_[a] +
-                               P.radius_m[b] * turn_rad_[b]) * (1.0 + 1e-9);
+        const double motion = ((drift_m_[a] - drift_m_[b]).norm() + ka.radius_m * turn_rad_[a] +
+                               kb.radius_m * turn_rad_[b]) * (1.0 + 1e-9);
         if (pair_gap_[k] > motion) {
           pair_gap_[k] -= motion;
           continue;
         }
       }
       const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
-      const ShapeContact c = superquadric_pair_contact(shape_[a], P.x_m[a], rot_[a], shape_[b], P.x_m[b], rot_[b], opts, warm, &cc,
+      const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_[b], opts, warm, &cc,
                                                        pair_active_[k] != 0);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (!c.touching) {
@@ -69,7 +70,7 @@ void Engine::compute_pair_forces_sq() {
       ++touching;
       max_overlap = std::max(max_overlap, c.overlap_m);
       // c.normal points from b towards a; the force acts at the midpoint of the deepest points.
-      apply_pair_law(k, a, b, c.overlap_m, c.normal, c.point_m - P.x_m[a], c.point_m - P.x_m[b], w_half_[a], w_half_[b]);
+      apply_pair_law(k, a, b, c.overlap_m, c.normal, c.point_m - ka.x_m, c.point_m - kb.x_m);
     }
   }
   counters_.pair_contacts += touching;
@@ -91,9 +92,10 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
     ContactCounters& cc = thread_counters_[static_cast<std::size_t>(omp_get_thread_num())].c;
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < n_; ++p) {
-      const double R = P.radius_m[p];  // bounding radius
+      const Kinematics& kin = kin_[p];
+      const double R = kin.radius_m;  // bounding radius
       const double m = P.mass_kg[p];
-      const Vec3& x = P.x_m[p];
+      const Vec3& x = kin.x_m;
       Vec3 f = m * scene_.gravity_m_s2;
       Vec3 t = Vec3::Zero();
       gather_pair_forces(p, f, t);
@@ -102,8 +104,8 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
         ContactInput in;
         in.overlap_m = c.overlap_m;
         in.normal = c.normal;
-        in.v_rel_m_s = point_velocity(arm, v_pred_[p], w_pred_[p]);
-        in.v_drift_m_s = point_velocity(arm, P.v_m_s[p], w_half_[p]);
+        in.v_rel_m_s = point_velocity(arm, kin.v_pred_m_s, kin.w_pred_rad_s);
+        in.v_drift_m_s = point_velocity(arm, kin.v_m_s, kin.omega_rad_s);
         in.xi_m = xi;
         in.m_eff_kg = m;
         const ContactOutput out = linear_spring_dashpot(wall, in, dt);
@@ -138,7 +140,7 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
       if (scene_.has_blade) {
         try {
           const int found = blade_contacts_superquadric(
-              scene_, pose, shape_[p], ShapeMotion{x, q_[p], v_pred_[p], w_pred_[p], P.v_m_s[p], w_half_[p], R, m},
+              scene_, pose, shape_[p], ShapeMotion{x, q_[p], kin.v_pred_m_s, kin.w_pred_rad_s, kin.v_m_s, kin.omega_rad_s, R, m},
               &slot_[old][p * max_blade_contacts_per_particle], slot_count_[old][p],
               &slot_[nxt][p * max_blade_contacts_per_particle], &hits_[p * max_blade_contacts_per_particle], f, t, cc);
           n_new = static_cast<std::uint8_t>(found);
@@ -167,7 +169,7 @@ void Engine::step_superquadric(double blade_angle_after_rad) {
     const Vec3 x_old = P.x_m[p];
     P.x_m[p] += dt * P.v_m_s[p];
     drift_m_[p] = P.x_m[p] - x_old;
-    v_pred_[p] = P.v_m_s[p] + half * a;
+    const Vec3 v_pred = P.v_m_s[p] + half * a;
     RotationState rs{q_[p], q_[p].conjugate() * P.omega_rad_s[p]};
     const Vec3& I = P.inertia_kg_m2[p];
     rotation_drift(rs, I, P.torque_N_m[p], dt);
@@ -182,8 +184,8 @@ void Engine::step_superquadric(double blade_angle_after_rad) {
     q_[p] = rs.q;
     rot_[p] = rs.q.normalized().toRotationMatrix();
     omega_body_[p] = rs.omega_body_rad_s;
-    w_half_[p] = rs.q * rs.omega_body_rad_s;
-    w_pred_[p] = rs.q * rotation_predict_omega_body(rs, I, P.torque_N_m[p], dt);
+    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_pred, rs.q * rotation_predict_omega_body(rs, I, P.torque_N_m[p], dt),
+                         P.v_m_s[p], rs.q * rs.omega_body_rad_s};
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
   }
   s_.blade.angle_rad = blade_angle_after_rad;

@@ -75,9 +75,9 @@ class Engine {
   void finish_step(double max_speed2);  // health check and step count
   // Super-quadrics: the particle law for pair k = (a, b) touching with `overlap_m` along n (from
   // b towards a), force at arms arm_a, arm_b from the centres: updates the spring and stores
-  // force and torques for gather_pair_forces. w_half_*: the half-step angular velocities.
+  // force and torques for gather_pair_forces. Velocities from the packed records (kin_).
   inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                             const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b);
+                             const Vec3& arm_a, const Vec3& arm_b);
   // The law of pair k with both bodies' kinematics given (predicted velocities for the
   // dashpots, half-step ones for the spring): updates the spring and marks the pair touching;
   // the caller stores the contributions.
@@ -105,9 +105,8 @@ class Engine {
   State& s_;
   std::size_t n_ = 0;
 
-  // Super-quadrics: predicted velocities and the new forces (spheres keep the predicted
-  // velocities in kin_ and kick as soon as a particle's force is summed).
-  std::vector<Vec3> v_pred_, w_pred_, f_new_, t_new_;
+  // Super-quadrics: the new forces (spheres kick as soon as a particle's force is summed).
+  std::vector<Vec3> f_new_, t_new_;
   // Verlet list with per-pair data aligned to it.
   PairList pairs_;
   PairIncidence incidence_;
@@ -136,9 +135,10 @@ class Engine {
   [[gnu::always_inline]] inline bool evaluate_pair(std::size_t k, PairEval& ev);
   // Dashpot coefficients of each pair (from the two masses, set at each rebuild).
   std::vector<Dashpots> pair_dashpots_;
-  // Spheres: what a pair reads of each of its particles, in two cache lines per particle,
-  // written by each drift: position, radius, the predicted end-of-step velocities (dashpots)
-  // and the half-step ones (springs).
+  // What a pair reads of each of its particles, in two cache lines per particle, written by
+  // each drift: position, radius (super-quadrics: bounding radius), the predicted end-of-step
+  // velocities (dashpots) and the half-step ones (springs; super-quadrics: omega_rad_s is the
+  // half-step angular velocity in the bowl frame, q omega_body).
   struct alignas(64) Kinematics {
     Vec3 x_m;
     double radius_m;
@@ -167,7 +167,6 @@ class Engine {
   std::vector<Quat> q_;
   std::vector<Eigen::Matrix3d> rot_;  // q_ as a rotation matrix (body to world), set with q_ in the drift
   std::vector<Vec3> omega_body_;
-  std::vector<Vec3> w_half_;
   // This step's drift of each super-quadric: displacement and rotation angle (bounds the change
   // of any separation, for the certified-gap skip).
   std::vector<Vec3> drift_m_;
@@ -205,10 +204,11 @@ inline ContactOutput Engine::pair_law(std::size_t k, double overlap_m, const Vec
 }
 
 inline void Engine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                                   const Vec3& arm_a, const Vec3& arm_b, const Vec3& w_half_a, const Vec3& w_half_b) {
-  const auto& P = s_.particles;
-  const ContactOutput out = pair_law(k, overlap_m, n, arm_a, arm_b, v_pred_[a], w_pred_[a], P.v_m_s[a], w_half_a,
-                                     v_pred_[b], w_pred_[b], P.v_m_s[b], w_half_b);
+                                   const Vec3& arm_a, const Vec3& arm_b) {
+  const Kinematics& A = kin_[static_cast<std::size_t>(a)];
+  const Kinematics& B = kin_[static_cast<std::size_t>(b)];
+  const ContactOutput out = pair_law(k, overlap_m, n, arm_a, arm_b, A.v_pred_m_s, A.w_pred_rad_s, A.v_m_s, A.omega_rad_s,
+                                     B.v_pred_m_s, B.w_pred_rad_s, B.v_m_s, B.omega_rad_s);
   const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
   contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
   contribution_[ej] = Contribution{-out.force_N, arm_b.cross(Vec3(-out.force_N))};
