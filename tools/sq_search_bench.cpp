@@ -4,8 +4,9 @@
 //   build/wearstep_sq_search_bench CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin]
 //
 // The pairs are the checkpoint's pair histories (every pair whose bounding spheres overlapped
-// at the last step), moved one time step ahead (x + v dt, turned by omega dt), whose bounding
-// spheres still overlap; pairs the engine would skip on a
+// at the last step), searched once where they are stored (for this build's own warm starts),
+// then moved one time step ahead (x + v dt, turned by omega dt) if their bounding spheres
+// still overlap; pairs the engine would skip on a
 // certified gap are searched too, so this is the narrow phase alone, at the tolerances of the
 // run's case. Prints the mean time per search (best of REPEATS passes: the machine is noisy),
 // the touching fraction and Newton iterations per search.
@@ -66,9 +67,11 @@ int main(int argc, char** argv) {
     o.max_iterations = static_cast<int>(c.superquadric.max_iterations);
     o.max_fallback_iterations = static_cast<int>(c.superquadric.fallback_max_iterations);
 
-    // One drift ahead, as the engine's next step sees them: x + v dt, orientation turned by
-    // omega dt (the stored warm starts are the converged normals of the stored positions).
-    ParticleArrays P = s.particles;
+    // The pairs at the stored positions, searched once from the stored warm starts: that gives
+    // this build's own warm starts (their convention is the build's). Then one drift ahead, as
+    // the engine's next step sees them: x + v dt, orientation turned by omega dt.
+    const ParticleArrays& P0 = s.particles;
+    ParticleArrays P = P0;
     const double dt = s.clock.dt_s;
     for (std::size_t i = 0; i < P.id.size(); ++i) {
       P.x_m[i] += dt * P.v_m_s[i];
@@ -83,10 +86,15 @@ int main(int argc, char** argv) {
       const std::size_t a = index.at(H.id_a[h]), b = index.at(H.id_b[h]);
       const double r = P.radius_m[a] + P.radius_m[b];
       if (!((P.x_m[a] - P.x_m[b]).squaredNorm() < r * r)) continue;
-      searches.push_back(Search{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b],
-                                h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero(),
+      const Vec3 stored = h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero();
+      const bool touched = H.xi_m[h].squaredNorm() > 0.0;
+      const ShapeContact c0 = superquadric_pair_contact(
+          particle_shape(P0, a), P0.x_m[a], particle_orientation(P0, a).normalized().toRotationMatrix(),
+          particle_shape(P0, b), P0.x_m[b], particle_orientation(P0, b).normalized().toRotationMatrix(), o,
+          stored.squaredNorm() > 0.0 ? &stored : nullptr, nullptr, touched);
+      searches.push_back(Search{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b], c0.warm_start,
                                 particle_orientation(P, a).normalized().toRotationMatrix(),
-                                particle_orientation(P, b).normalized().toRotationMatrix(), H.xi_m[h].squaredNorm() > 0.0});
+                                particle_orientation(P, b).normalized().toRotationMatrix(), c0.touching});
     }
     if (searches.empty()) {
       std::fprintf(stderr, "%s: no pair of overlapping bounding spheres in the checkpoint\n", argv[1]);
@@ -151,7 +159,7 @@ int main(int argc, char** argv) {
         std::printf("results written to %s\n", path.c_str());
         return 0;
       }
-      std::int64_t same = 0, verdicts = 0, compared = 0;
+      std::int64_t same = 0, verdicts = 0, compared = 0, lower = 0, higher = 0;
       double worst_overlap = 0.0, worst_normal = 0.0;
       for (std::size_t i = 0; i < out.size(); ++i) {
         double v[4];
@@ -163,13 +171,18 @@ int main(int argc, char** argv) {
           ++compared;
           const double L = smallest_half_extent(searches[i]);
           worst_overlap = std::max(worst_overlap, std::abs(v[0] - r.overlap_m) / L);
+          // f at any normal bounds the overlap from above, so the lower one is the better answer.
+          if (r.overlap_m < v[0] - 1e-9 * L) ++lower;
+          if (r.overlap_m > v[0] + 1e-9 * L) ++higher;
           worst_normal = std::max(worst_normal, (Vec3(v[1], v[2], v[3]) - r.normal).norm());
         }
       }
       std::printf("against %s: %lld of %zu bit-identical, %lld verdicts differ, over %lld touching in both: "
-                  "largest |overlap difference| %.3g of the smallest half-extent, largest normal difference %.3g\n",
+                  "largest |overlap difference| %.3g of the smallest half-extent, largest normal difference %.3g; "
+                  "overlap lower here by over 1e-9 of it: %lld, higher: %lld\n",
                   path.c_str(), static_cast<long long>(same), out.size(), static_cast<long long>(verdicts),
-                  static_cast<long long>(compared), worst_overlap, worst_normal);
+                  static_cast<long long>(compared), worst_overlap, worst_normal, static_cast<long long>(lower),
+                  static_cast<long long>(higher));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());

@@ -535,12 +535,28 @@ Vec3 cold_start(const Body& A, const Body& B, const Vec3& centre_line) {
   return best;
 }
 
-void fill_contact(ShapeContact& c, const Eval& e, const Vec3& origin, const Mat3& RA) {
+// How flat a body is where f was evaluated: the largest entry of its support Hessian's diagonal
+// (coef diag_i a_i^2), i.e. about the largest radius of curvature at its deepest point; 0 for a
+// point. Near the middle of a blocky face it grows without bound.
+double flatness(const Body& X, const Side& side) {
+  if (!X.shape) return 0.0;
+  const Vec3 a(X.shape->a_m, X.shape->b_m, X.shape->c_m);
+  return side.k.coef * side.k.diag.cwiseProduct(a.cwiseProduct(a)).maxCoeff();
+}
+
+void fill_contact(ShapeContact& c, const Eval& e, const Vec3& origin, const Body& A, const Body& B) {
   c.overlap_m = e.f;
   c.touching = e.f > 0.0;
   c.normal = e.n;
   c.point_m = origin + 0.5 * (e.pA + e.pB);
-  c.warm_start = RA.transpose() * e.n;
+  // The normal follows the flatter body as the two turn (a face lying on the other body's
+  // edge or corner), so the next search starts best from it in that body's frame: where the
+  // flatter one is a blocky face, a start from the other frame lands across the face's cusp
+  // and Newton converges only linearly back. Length 2 marks B's frame (see the header).
+  if (flatness(B, e.sB) > flatness(A, e.sA))
+    c.warm_start = 2.0 * (B.R.transpose() * e.n);
+  else
+    c.warm_start = A.R.transpose() * e.n;
 }
 
 // Fast method, then the fallback; the shared core of pairs and point-in-particle depths.
@@ -551,7 +567,7 @@ ShapeContact solve(const Body& A, const Body& B, const Vec3& n0, double L, const
   const NewtonResult nr = newton(A, B, n0, L, o);
   c.iterations = nr.iterations;
   if (nr.separated || nr.converged) {
-    fill_contact(c, nr.e, origin, A.R);
+    fill_contact(c, nr.e, origin, A, B);
     c.residual = nr.separated ? 0.0 : nr.decrement / L;
     if (nr.separated) c.touching = false;
     return c;
@@ -561,7 +577,7 @@ ShapeContact solve(const Body& A, const Body& B, const Vec3& n0, double L, const
   if (er.separated) {
     Eval e;
     evaluate(A, B, er.n, e);
-    fill_contact(c, e, origin, A.R);
+    fill_contact(c, e, origin, A, B);
     c.touching = false;
     c.overlap_m = std::min(e.f, 0.0);
     return c;
@@ -576,21 +592,21 @@ ShapeContact solve(const Body& A, const Body& B, const Vec3& n0, double L, const
     polish.max_iterations = std::max(o.max_iterations, 20);
     pr = newton(A, B, er.converged ? er.n : nr.e.n, L, polish);
     if (pr.separated) {
-      fill_contact(c, pr.e, origin, A.R);
+      fill_contact(c, pr.e, origin, A, B);
       c.touching = false;
       return c;
     }
   }
   if (o.polish_fallback && pr.converged && pr.e.f <= ee.f + 1e-12 * L) {
-    fill_contact(c, pr.e, origin, A.R);
+    fill_contact(c, pr.e, origin, A, B);
     c.residual = pr.decrement / L;
   } else if (er.converged) {
-    fill_contact(c, ee, origin, A.R);
+    fill_contact(c, ee, origin, A, B);
     c.residual = er.gap / L;
   } else {
     // Neither converged: the lowest f seen is still an upper bound of the overlap.
     const Eval& best = o.polish_fallback && pr.e.f <= ee.f ? pr.e : ee;
-    fill_contact(c, best, origin, A.R);
+    fill_contact(c, best, origin, A, B);
     c.residual = std::isfinite(er.gap) ? er.gap / L : 1.0;
     c.failed = true;
   }
@@ -866,7 +882,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
   Vec3 n0 = Vec3::UnitZ();
   const double dn = d.norm();
   if (warm_start && warm_start->allFinite() && warm_start->squaredNorm() > 0.0)
-    n0 = (RA * *warm_start).normalized();
+    n0 = ((warm_start->squaredNorm() > 2.0 ? RB : RA) * *warm_start).normalized();  // length 2: B's frame
   else if (dn > 0.0)
     n0 = cold_start(bA, bB, d / dn);
   c = solve(bA, bB, n0, L, o, xB);

@@ -17,7 +17,8 @@
 // Method (pairs): bounding spheres (of the boxes), then oriented boxes (15 separating axes),
 // reject cheaply; two spheres (m = 2, a = b = c) take the closed form. Then damped Newton on f
 // over the sphere of directions (exact gradient pB - pA and Hessian from the closed-form support
-// function, Armijo backtracking), started from the warm start, or without one from the best of
+// function, kept factored per body; Armijo backtracking), started from the warm start (the last
+// normal, carried in the frame of the body whose face it follows), or without one from the best of
 // the centre line and the face normals of A and B nearest to it; it stops when the Newton
 // decrement (predicted remaining decrease of f) is below tolerance * L, L the smallest
 // half-extent of the two shapes. Any f(n) < 0 on the way proves separation and ends the call.
@@ -53,7 +54,10 @@ struct ShapeContact {
   bool used_fallback = false;
   bool failed = false;           // neither method met its tolerance; the best answer found is returned
   double residual = 0.0;         // estimated overlap error / L (Newton decrement, or EPA support gap)
-  Vec3 warm_start = Vec3::Zero();  // normal in A's body frame; pass it back next step (zero: none)
+  // Where the next search of this pair starts; pass it back next step (zero: none). The normal in
+  // the frame of the flatter of the two bodies at the contact (the one whose face the normal
+  // follows): unit length in A's body frame, length 2 in B's (pairs only; other contacts: A's).
+  Vec3 warm_start = Vec3::Zero();
 };
 
 struct ShapeContactOptions {
