@@ -27,7 +27,7 @@ void Engine::compute_pair_forces_sq() {
 #pragma omp parallel reduction(+ : touching) reduction(max : max_overlap)
   {
     ContactCounters& cc = thread_counters_[static_cast<std::size_t>(omp_get_thread_num())].c;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 1024)
     for (std::size_t k = 0; k < m; ++k) {
       const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
       const Kinematics& ka = kin_[static_cast<std::size_t>(a)];
@@ -90,7 +90,7 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
 #pragma omp parallel reduction(+ : wall_count, blade_count) reduction(max : too_many_blade_contacts, max_wall_overlap)
   {
     ContactCounters& cc = thread_counters_[static_cast<std::size_t>(omp_get_thread_num())].c;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 256)
     for (std::size_t p = 0; p < n_; ++p) {
       const Kinematics& kin = kin_[p];
       const double R = kin.radius_m;  // bounding radius
