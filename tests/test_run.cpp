@@ -12,6 +12,8 @@
 
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
+#include "wearstep/sim/init.hpp"
+#include "wearstep/sim/window.hpp"
 
 namespace fs = std::filesystem;
 using namespace wearstep;
@@ -186,4 +188,35 @@ TEST_CASE("inspect reports the state in text and JSON", "[run]") {
   const State s = read_checkpoint(p("inspected.h5"));
   CHECK_THAT(j.output, Catch::Matchers::Contains("\"content_hash\": \"" + state_content_hash(s) + "\""));
   CHECK_THAT(j.output, Catch::Matchers::Contains("\"particles\": " + std::to_string(s.particles.size())));
+}
+
+TEST_CASE("progress: each phase is reported once before its first step, then up to its total", "[progress]") {
+  // The printer starts its clock at the report of no steps done, so rate and ETA count the whole
+  // phase (a clock started at the first report after some steps overstated the rate).
+  const Case c = read_case_file(tiny_case(), {"time.warmup_revolutions=0.01", "time.settle_s=0.01"});
+  std::vector<Progress> seen;
+  const ProgressFn record = [&](const Progress& p) { seen.push_back(p); };
+  InitReport report;
+  State s = initialize_state(c, case_to_ini(c), record, report);
+  WindowOptions o;
+  o.until_fraction = 0.01;
+  o.progress = record;
+  o.progress_every = 50;
+  run_window(c, s, o);
+  std::vector<std::string> phases;
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    const bool first_of_phase = i == 0 || std::string(seen[i].phase) != seen[i - 1].phase;
+    INFO("report " << i << ": " << seen[i].phase << " " << seen[i].steps_done << "/" << seen[i].steps_total);
+    if (first_of_phase) {
+      phases.emplace_back(seen[i].phase);
+      CHECK(seen[i].steps_done == 0);
+    } else {
+      CHECK(seen[i].steps_done > seen[i - 1].steps_done);
+    }
+    const bool last_of_phase = i + 1 == seen.size() || std::string(seen[i + 1].phase) != seen[i].phase;
+    if (last_of_phase) CHECK(seen[i].steps_done == seen[i].steps_total);
+  }
+  CHECK(std::find(phases.begin(), phases.end(), "settle") != phases.end());
+  CHECK(std::find(phases.begin(), phases.end(), "warm-up") != phases.end());
+  CHECK(phases.back() == "window");
 }

@@ -38,6 +38,9 @@ void ProgressPrinter::operator()(const Progress& p) {
     start_ = now;
     last_ = now - std::chrono::hours(1);
   }
+  // The engine reports each phase once before its first step: that starts the clock (a phase
+  // first seen after some steps counts from its first report, so its rate is an overestimate).
+  if (p.steps_done == 0) return;
   const bool last_one = p.steps_done == p.steps_total;
   const double since_last = std::chrono::duration<double>(now - last_).count();
   if (!last_one && since_last < (tty_ ? 0.25 : 5.0)) return;

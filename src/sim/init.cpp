@@ -161,6 +161,7 @@ State initialize_state(const Case& c, const std::string& case_text, const Progre
     for (auto& I : P.inertia_kg_m2) I = Vec3::Constant(I.maxCoeff());
     {
       Engine engine(proxy, s);
+      if (progress) progress(Progress{"settle as spheres", 0, report.proxy_settle_steps, 0.0, static_cast<std::int64_t>(P.size())});
       for (; settled < report.proxy_settle_steps; ++settled) {
         engine.step(s.blade.angle_rad);
         if (progress && ((settled + 1) % every == 0 || settled + 1 == report.proxy_settle_steps))
@@ -178,6 +179,8 @@ State initialize_state(const Case& c, const std::string& case_text, const Progre
   }
   {
     Engine engine(scene, s);
+    if (progress)
+      progress(Progress{"settle", 0, report.settle_steps - settled, 0.0, static_cast<std::int64_t>(s.particles.size())});
     for (std::int64_t i = settled; i < report.settle_steps; ++i) {
       engine.step(s.blade.angle_rad);
       if (progress && ((i + 1) % every == 0 || i + 1 == report.settle_steps))
@@ -190,6 +193,7 @@ State initialize_state(const Case& c, const std::string& case_text, const Progre
   const double start_angle = s.blade.angle_rad;
   {
     Engine engine(scene, s);
+    if (progress) progress(Progress{"warm-up", 0, report.warmup_steps, 0.0, static_cast<std::int64_t>(s.particles.size())});
     for (std::int64_t i = 0; i < report.warmup_steps; ++i) {
       engine.step(start_angle + omega * dt * static_cast<double>(i + 1));
       if (progress && ((i + 1) % every == 0 || i + 1 == report.warmup_steps))

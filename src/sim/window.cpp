@@ -84,6 +84,10 @@ WindowResult run_window(const Case& c, State& s, const WindowOptions& options) {
   WindowResult result;
   const std::int64_t first = k.window_steps_done;
   const auto loop_start = std::chrono::steady_clock::now();
+  // A report of no steps done starts the progress clock (rate and ETA count from here).
+  if (options.progress)
+    options.progress(Progress{"window", 0, target - first, static_cast<double>(first) / static_cast<double>(total),
+                              static_cast<std::int64_t>(s.particles.size())});
   for (std::int64_t i = first; i < target; ++i) {
     // Time and angle from integer step counts: no drift, and a split run lands on the same bits.
     const auto done = i + 1;

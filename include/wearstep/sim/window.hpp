@@ -14,7 +14,7 @@ namespace wearstep {
 
 struct Progress {
   const char* phase = "window";  // "settle", "warm-up" or "window"
-  std::int64_t steps_done = 0;   // in this call
+  std::int64_t steps_done = 0;   // in this call (each phase is reported once with 0 before its first step)
   std::int64_t steps_total = 0;  // in this call
   double window_fraction = 0.0;  // of the whole window, after these steps
   std::int64_t particles = 0;
