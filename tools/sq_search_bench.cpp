@@ -50,7 +50,12 @@ double smallest_half_extent(const Search& s) {
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "-h" || std::string(argv[1]) == "--help") {
-    std::fprintf(stderr, "usage: %s CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin]\n", argv[0]);
+    std::FILE* out = argc < 2 ? stderr : stdout;
+    std::fprintf(out, "usage: %s CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin]\n", argv[0]);
+    std::fprintf(out,
+                 "Times the super-quadric pair search alone on the checkpoint's pairs, one time step ahead,\n"
+                 "with this build's own warm starts (best of REPEATS passes; touching and separated apart).\n"
+                 "RESULTS.bin: written if missing, else compared with (another build's answers).\n");
     return argc < 2 ? 2 : 0;
   }
   try {
