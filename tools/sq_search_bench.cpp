@@ -29,6 +29,7 @@
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
 #include "wearstep/physics/rotation.hpp"
+#include "wearstep/sim/scene.hpp"
 #include "wearstep/state/state.hpp"
 
 using namespace wearstep;
@@ -67,10 +68,7 @@ int main(int argc, char** argv) {
                    c.particles.shape.c_str());
       return 2;
     }
-    ShapeContactOptions o;
-    o.tolerance = c.superquadric.tolerance;
-    o.max_iterations = static_cast<int>(c.superquadric.max_iterations);
-    o.max_fallback_iterations = static_cast<int>(c.superquadric.fallback_max_iterations);
+    const ShapeContactOptions o = make_scene(c, s, s.clock.dt_s).sq_options;  // the engine's own
 
     // The pairs at the stored positions, searched once from the stored warm starts: that gives
     // this build's own warm starts (their convention is the build's). Then one drift ahead, as

@@ -154,7 +154,7 @@ class Engine {
   std::vector<std::size_t> range_start_;
   std::vector<std::int32_t> crossing_;
   std::vector<std::int32_t> entry_code_;
-  std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (normal in i's body frame)
+  std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (ShapeContact::warm_start)
   std::vector<double> pair_gap_;         // super-quadric pairs: certified separation left (m)
   // The previous list during a rebuild (kept to reuse its storage).
   PairList spare_pairs_;
