@@ -68,8 +68,8 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
                   (img ? " (image)" : "") + " does not match particles in range: the checkpoint is inconsistent");
     }
     pair_xi_[k] = H.xi_m[h];
-    if (h < H.warm_start.size()) pair_warm_[k] = H.warm_start[h];
-    if (h < H.gap_m.size()) pair_gap_[k] = H.gap_m[h];
+    if (sq_ && h < H.warm_start.size()) pair_warm_[k] = H.warm_start[h];
+    if (sq_ && h < H.gap_m.size()) pair_gap_[k] = H.gap_m[h];
     // Super-quadric rows may be near pairs kept only for their warm start (no spring).
     pair_active_[k] = !sq_ || H.xi_m[h].squaredNorm() > 0.0 ? 1 : 0;
   }
@@ -109,8 +109,9 @@ void Engine::rebuild_neighbours() {
   build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_, scene_.half_bowl);
   const std::size_t m = pairs_.size();
   pair_xi_.assign(m, Vec3::Zero());
-  pair_warm_.assign(m, Vec3::Zero());
-  pair_gap_.assign(m, 0.0);
+  // Warm starts and certified gaps: super-quadrics only (spheres keep them empty).
+  pair_warm_.assign(sq_ ? m : 0, Vec3::Zero());
+  pair_gap_.assign(sq_ ? m : 0, 0.0);
   pair_active_.assign(m, 0);
   std::size_t o = 0;
   const auto key = [](const PairList& l, std::size_t e) { return std::tuple(l.i[e], l.j[e], l.image[e]); };
@@ -121,8 +122,10 @@ void Engine::rebuild_neighbours() {
     }
     if (o < old.size() && key(old, o) == key(pairs_, k)) {
       pair_xi_[k] = old_xi[o];
-      pair_warm_[k] = old_warm[o];
-      pair_gap_[k] = old_gap[o];
+      if (sq_) {
+        pair_warm_[k] = old_warm[o];
+        pair_gap_[k] = old_gap[o];
+      }
       pair_active_[k] = old_active[o];
       ++o;
     }
@@ -161,17 +164,16 @@ void Engine::plan_sphere_ranges() {
   }
   const std::size_t m = pairs_.size();
   if (m >= (std::size_t{1} << 30)) throw Error("too many particle pairs in the neighbour list (over 2^30)");
+  // The pairs of each particle as first member: pairs_ is sorted by i.
+  pair_first_.assign(n_ + 1, 0);
+  for (std::size_t k = 0; k < m; ++k) ++pair_first_[static_cast<std::size_t>(pairs_.i[k]) + 1];
+  for (std::size_t p = 0; p < n_; ++p) pair_first_[p + 1] += pair_first_[p];
   crossing_.clear();
-  entry_code_.resize(2 * m);
   std::size_t r_i = 0;  // range of pairs_.i[k] (non-decreasing in k)
   for (std::size_t k = 0; k < m; ++k) {
     const auto a = static_cast<std::size_t>(pairs_.i[k]), b = static_cast<std::size_t>(pairs_.j[k]);
     while (a >= range_start_[r_i + 1]) ++r_i;
-    const bool inside = b < range_start_[r_i + 1];
-    if (!inside) crossing_.push_back(static_cast<std::int32_t>(k));
-    const auto code = static_cast<std::int32_t>(2 * k);
-    entry_code_[static_cast<std::size_t>(incidence_.slot_i[k])] = inside ? code + 1 : code;
-    entry_code_[static_cast<std::size_t>(incidence_.slot_j[k])] = code;
+    if (b >= range_start_[r_i + 1]) crossing_.push_back(static_cast<std::int32_t>(k));
   }
 }
 
@@ -195,7 +197,11 @@ inline bool Engine::evaluate_pair(std::size_t k, PairEval& ev) {
   const double r_sum = A.radius_m + B.radius_m;
   const double dist2 = d.squaredNorm();
   if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
-    if (pair_active_[k]) drop_spring(k);
+    // Only a pair that touched at its last evaluation has a spring and a kept part on b.
+    if (pair_active_[k]) {
+      drop_spring(k);
+      contribution_on_[static_cast<std::size_t>(incidence_.slot_j[k])] = 0;
+    }
     return false;
   }
   const double dist = std::sqrt(dist2);
@@ -267,8 +273,7 @@ void Engine::wrap_across_seam() {
       contribution_on_[incidence_.slot_j[k + 1]] = 0;
       std::swap(pair_xi_[k], pair_xi_[k + 1]);
       std::swap(pair_active_[k], pair_active_[k + 1]);
-      std::swap(pair_warm_[k], pair_warm_[k + 1]);
-      std::swap(pair_gap_[k], pair_gap_[k + 1]);
+      // (Warm starts and gaps: super-quadrics only, and the half bowl is for spheres.)
       ++k;
     } else {
       pairs_.image[k] ^= 1;
@@ -324,27 +329,37 @@ double Engine::compute_forces_impl(double angle_rad) {
         if (p + prefetch_ahead < p_end) prefetch_partners(p + prefetch_ahead);
         Vec3 f = P.mass_kg[p] * scene_.gravity_m_s2;
         Vec3 t = Vec3::Zero();
-        const std::int32_t end = incidence_.start[p + 1];
-        for (std::int32_t e = incidence_.start[p]; e < end; ++e) {
-          const std::int32_t code = entry_code_[static_cast<std::size_t>(e)];
-          if (code & 1) {
+        // p's incidence entries run in increasing partner: first the pairs (q, p) with q < p
+        // (and, half bowl, the second entry of p with its own image, which holds nothing),
+        // then p's own pairs (p, q), in the order of the list.
+        const auto k_begin = static_cast<std::size_t>(pair_first_[p]), k_end = static_cast<std::size_t>(pair_first_[p + 1]);
+        const std::int32_t e_own = incidence_.start[p + 1] - static_cast<std::int32_t>(k_end - k_begin);
+        for (std::int32_t e = incidence_.start[p]; e < e_own; ++e) {
+          if (contribution_on_[static_cast<std::size_t>(e)]) {
+            f += contribution_[static_cast<std::size_t>(e)].force_N;
+            t += contribution_[static_cast<std::size_t>(e)].torque_N_m;
+          }
+        }
+        for (std::size_t k = k_begin; k < k_end; ++k) {
+          if (static_cast<std::size_t>(pairs_.j[k]) < p_end) {
             // Pair (p, q) inside the range, reached first here: q's part is kept for q.
-            const auto k = static_cast<std::size_t>(code >> 1);
-            const std::int32_t ej = incidence_.slot_j[k];
             PairEval ev;
             if (evaluate_pair<Seam>(k, ev)) {
+              const std::int32_t ej = incidence_.slot_j[k];
               ++touching;
               max_overlap = std::max(max_overlap, ev.overlap_m);
               f += ev.on_a.force_N;
               t += ev.on_a.torque_N_m;
               contribution_[ej] = ev.on_b;
               contribution_on_[ej] = ev.b_gets ? 1 : 0;
-            } else {
-              contribution_on_[ej] = 0;
             }
-          } else if (contribution_on_[e]) {
-            f += contribution_[e].force_N;
-            t += contribution_[e].torque_N_m;
+          } else {
+            // Across ranges: evaluated before the walk.
+            const std::int32_t ei = incidence_.slot_i[k];
+            if (contribution_on_[ei]) {
+              f += contribution_[ei].force_N;
+              t += contribution_[ei].torque_N_m;
+            }
           }
         }
         sphere_wall_forces(p, pose, old, nxt, f, t, wt);
@@ -381,11 +396,8 @@ inline void prefetch_line(const void* address) {
 }  // namespace
 
 inline void Engine::prefetch_partners(std::size_t p) const {
-  const std::int32_t end = incidence_.start[p + 1];
-  for (std::int32_t e = incidence_.start[p]; e < end; ++e) {
-    const std::int32_t code = entry_code_[static_cast<std::size_t>(e)];
-    if (!(code & 1)) continue;
-    const auto k = static_cast<std::size_t>(code >> 1);
+  const auto k_end = static_cast<std::size_t>(pair_first_[p + 1]);
+  for (auto k = static_cast<std::size_t>(pair_first_[p]); k < k_end; ++k) {
     const char* line = reinterpret_cast<const char*>(&kin_[static_cast<std::size_t>(pairs_.j[k])]);
     prefetch_line(line);
     prefetch_line(line + 64);
@@ -576,12 +588,13 @@ void Engine::store_histories() const {
   PairHistory& H = s_.pair_history;
   H = PairHistory{};
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    if (!pair_active_[k] && pair_warm_[k].squaredNorm() == 0.0) continue;
+    const Vec3 warm = sq_ ? pair_warm_[k] : Vec3::Zero();
+    if (!pair_active_[k] && warm.squaredNorm() == 0.0) continue;
     H.id_a.push_back(pairs_.i[k]);
     H.id_b.push_back(pairs_.j[k]);
     H.xi_m.push_back(pair_xi_[k]);
-    H.warm_start.push_back(pair_warm_[k]);
-    H.gap_m.push_back(pair_gap_[k]);
+    H.warm_start.push_back(warm);
+    H.gap_m.push_back(sq_ ? pair_gap_[k] : 0.0);
     H.image.push_back(pairs_.image[k]);
   }
   WallHistory& W = s_.wall_history;

@@ -149,11 +149,11 @@ class Engine {
   // Spheres: the particles are cut into contiguous ranges, one per thread, each walked in
   // order; a pair inside a range is evaluated where its first particle is reached and its
   // contribution to the second kept for it; a pair across ranges (crossing_) is evaluated
-  // before the walk. entry_code_[e] = 2 k + 1 where incidence entry e evaluates pair k, 2 k
-  // where it reads a kept contribution.
+  // before the walk. pair_first_[p]: the first pair with p as its first particle (pairs_ is
+  // sorted by it).
   std::vector<std::size_t> range_start_;
   std::vector<std::int32_t> crossing_;
-  std::vector<std::int32_t> entry_code_;
+  std::vector<std::int32_t> pair_first_;
   std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (ShapeContact::warm_start)
   std::vector<double> pair_gap_;         // super-quadric pairs: certified separation left (m)
   // The previous list during a rebuild (kept to reuse its storage).
