@@ -52,6 +52,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     wrapped_.assign(n_, 0);
   }
   kin_.resize(n_);
+  if (!sq_) sum_.resize(n_);
 
   rebuild_neighbours();
   // Pair histories: both lists are sorted by (a, b, image); walk them together.
@@ -130,10 +131,12 @@ void Engine::rebuild_neighbours() {
       ++o;
     }
   }
-  build_pair_incidence(pairs_, n_, incidence_);
-  // Contributions are written before they are read (touching pairs only): size them only.
-  contribution_.resize(2 * m);
-  contribution_on_.assign(2 * m, 0);
+  if (sq_) {
+    build_pair_incidence(pairs_, n_, incidence_);
+    // Contributions are written before they are read (touching pairs only): size them only.
+    contribution_.resize(2 * m);
+    contribution_on_.assign(2 * m, 0);
+  }
   const auto& P = s_.particles;
   pair_dashpots_.resize(m);
 #pragma omp parallel for schedule(static)
@@ -147,12 +150,18 @@ void Engine::rebuild_neighbours() {
 }
 
 void Engine::plan_sphere_ranges() {
-  // One range per thread, cut where the work (incidence entries, plus a few entries' worth per
+  const std::size_t m = pairs_.size();
+  if (m >= (std::size_t{1} << 31) - 1) throw Error("too many particle pairs in the neighbour list (over 2^31)");
+  // The pairs of each particle as first member: pairs_ is sorted by i.
+  pair_first_.assign(n_ + 1, 0);
+  for (std::size_t k = 0; k < m; ++k) ++pair_first_[static_cast<std::size_t>(pairs_.i[k]) + 1];
+  for (std::size_t p = 0; p < n_; ++p) pair_first_[p + 1] += pair_first_[p];
+  // One range per thread, cut where the work (the list pairs, plus a few pairs' worth per
   // particle for the walls) is shared evenly. The cuts only decide who computes what: every
   // contribution and every sum is the same for any cuts.
   const auto n_ranges = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
-  constexpr std::int64_t per_particle = 4;
-  const auto work = [&](std::size_t p) { return std::int64_t{incidence_.start[p]} + per_particle * static_cast<std::int64_t>(p); };
+  constexpr std::int64_t per_particle = 2;
+  const auto work = [&](std::size_t p) { return std::int64_t{pair_first_[p]} + per_particle * static_cast<std::int64_t>(p); };
   const std::int64_t total = work(n_);
   range_start_.assign(n_ranges + 1, n_);
   range_start_[0] = 0;
@@ -162,19 +171,19 @@ void Engine::plan_sphere_ranges() {
     while (p < n_ && work(p) < target) ++p;
     range_start_[r] = p;
   }
-  const std::size_t m = pairs_.size();
-  if (m >= (std::size_t{1} << 30)) throw Error("too many particle pairs in the neighbour list (over 2^30)");
-  // The pairs of each particle as first member: pairs_ is sorted by i.
-  pair_first_.assign(n_ + 1, 0);
-  for (std::size_t k = 0; k < m; ++k) ++pair_first_[static_cast<std::size_t>(pairs_.i[k]) + 1];
-  for (std::size_t p = 0; p < n_; ++p) pair_first_[p + 1] += pair_first_[p];
   crossing_.clear();
+  cross_first_.assign(n_ranges + 1, 0);
   std::size_t r_i = 0;  // range of pairs_.i[k] (non-decreasing in k)
   for (std::size_t k = 0; k < m; ++k) {
     const auto a = static_cast<std::size_t>(pairs_.i[k]), b = static_cast<std::size_t>(pairs_.j[k]);
     while (a >= range_start_[r_i + 1]) ++r_i;
-    if (b >= range_start_[r_i + 1]) crossing_.push_back(static_cast<std::int32_t>(k));
+    if (b >= range_start_[r_i + 1]) {
+      crossing_.push_back(static_cast<std::int32_t>(k));
+      ++cross_first_[r_i + 1];
+    }
   }
+  for (std::size_t r = 0; r < n_ranges; ++r) cross_first_[r + 1] += cross_first_[r];
+  cross_parts_.resize(crossing_.size());
 }
 
 double Engine::compute_forces(double angle_rad) {
@@ -184,9 +193,9 @@ double Engine::compute_forces(double angle_rad) {
 // Seam: the half bowl's image pairs exist (a separate instance, so the full bowl's loop carries
 // no test of the image flag).
 template <bool Seam>
-inline bool Engine::evaluate_pair(std::size_t k, PairEval& ev) {
-  const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
-  const Kinematics& A = kin_[static_cast<std::size_t>(a)];
+inline bool Engine::evaluate_pair(std::size_t k, std::size_t a, PairEval& ev) {
+  const std::int32_t b = pairs_.j[k];
+  const Kinematics& A = kin_[a];
   const Kinematics& B = kin_[static_cast<std::size_t>(b)];
   const bool image = Seam && pairs_.image[k] != 0;
   Vec3 d;
@@ -197,11 +206,7 @@ inline bool Engine::evaluate_pair(std::size_t k, PairEval& ev) {
   const double r_sum = A.radius_m + B.radius_m;
   const double dist2 = d.squaredNorm();
   if (dist2 >= r_sum * r_sum || dist2 == 0.0) {
-    // Only a pair that touched at its last evaluation has a spring and a kept part on b.
-    if (pair_active_[k]) {
-      drop_spring(k);
-      contribution_on_[static_cast<std::size_t>(incidence_.slot_j[k])] = 0;
-    }
+    if (pair_active_[k]) drop_spring(k);
     return false;
   }
   const double dist = std::sqrt(dist2);
@@ -219,7 +224,7 @@ inline bool Engine::evaluate_pair(std::size_t k, PairEval& ev) {
           pair_law(k, overlap, n, arm_a, arm_b, A.v_pred_m_s, A.w_pred_rad_s, A.v_m_s, A.omega_rad_s,
                    half_turn(B.v_pred_m_s), half_turn(B.w_pred_rad_s), half_turn(B.v_m_s), half_turn(B.omega_rad_s));
       ev.on_a = Contribution{out.force_N, arm_a.cross(out.force_N)};
-      ev.b_gets = a != b;
+      ev.b_gets = a != static_cast<std::size_t>(b);
       const Vec3 reaction = -out.force_N;
       ev.on_b = ev.b_gets ? Contribution{half_turn(reaction), half_turn(arm_b.cross(reaction))}
                           : Contribution{Vec3::Zero(), Vec3::Zero()};
@@ -263,14 +268,9 @@ void Engine::wrap_across_seam() {
     const bool wa = wrapped_[a] != 0, wb = wrapped_[b] != 0;
     if (!wa && !wb) continue;
     if (wa) pair_xi_[k] = half_turn(pair_xi_[k]);
-    // Contributions are recomputed this step for touching pairs; none may linger.
-    contribution_on_[incidence_.slot_i[k]] = 0;
-    contribution_on_[incidence_.slot_j[k]] = 0;
     if (wa == wb) continue;
     if (k + 1 < m && pairs_.i[k + 1] == a && pairs_.j[k + 1] == b) {
       if (wa) pair_xi_[k + 1] = half_turn(pair_xi_[k + 1]);
-      contribution_on_[incidence_.slot_i[k + 1]] = 0;
-      contribution_on_[incidence_.slot_j[k + 1]] = 0;
       std::swap(pair_xi_[k], pair_xi_[k + 1]);
       std::swap(pair_active_[k], pair_active_[k + 1]);
       // (Warm starts and gaps: super-quadrics only, and the half bowl is for spheres.)
@@ -293,72 +293,77 @@ double Engine::compute_forces_impl(double angle_rad) {
   std::int64_t touching = 0, wall_count = 0, blade_count = 0;
   int too_many_blade_contacts = 0;
   double max_overlap = counters_.max_overlap_particle_m, max_wall_overlap = counters_.max_overlap_wall_m;
-  // Each particle sums gravity, then its pair contributions in incidence order (increasing
-  // partner), then floor, cylinder and blade: a fixed order whatever the thread count or the
-  // ranges (the j side holds -F, and f + (-F) is f - F exactly).
+  // Each particle's force is gravity, then its pair parts in increasing partner index, then
+  // floor, cylinder and blade: a fixed order whatever the thread count or the ranges. sum_[q]
+  // starts at gravity (the drift) and takes the parts of the pairs (p, q), p < q, as they are
+  // evaluated: first those from earlier ranges, then those of q's range in walk order, both in
+  // increasing p. (The b side takes -F, and f + (-F) is f - F exactly.)
 #pragma omp parallel reduction(+ : touching, wall_count, blade_count) \
     reduction(max : too_many_blade_contacts, max_overlap, max_wall_overlap, max_speed2)
   {
-    // Pairs across ranges first, both contributions kept.
+    // Pairs across ranges first, both parts kept.
 #pragma omp for schedule(static)
     for (std::size_t c = 0; c < n_cross; ++c) {
       const auto k = static_cast<std::size_t>(crossing_[c]);
-      const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
       PairEval ev;
-      if (evaluate_pair<Seam>(k, ev)) {
+      CrossParts& cp = cross_parts_[c];
+      if (evaluate_pair<Seam>(k, static_cast<std::size_t>(pairs_.i[k]), ev)) {
         ++touching;
         max_overlap = std::max(max_overlap, ev.overlap_m);
-        contribution_[ei] = ev.on_a;
-        contribution_[ej] = ev.on_b;
-        contribution_on_[ei] = 1;
-        contribution_on_[ej] = ev.b_gets ? 1 : 0;
+        cp = CrossParts{ev.on_a, ev.on_b, true, ev.b_gets};
       } else {
-        contribution_on_[ei] = 0;
-        contribution_on_[ej] = 0;
+        cp.touching = false;
+        cp.b_gets = false;
       }
     }
     // (implicit barrier) Then each range in order; any team size walks all ranges.
     WallTally wt;
     wt.max_wall_overlap_m = max_wall_overlap;
     for (int r = omp_get_thread_num(); r < n_ranges; r += omp_get_num_threads()) {
+      const std::size_t p_begin = range_start_[static_cast<std::size_t>(r)];
       const std::size_t p_end = range_start_[static_cast<std::size_t>(r) + 1];
-      for (std::size_t p = range_start_[static_cast<std::size_t>(r)]; p < p_end; ++p) {
+      // The second particles' parts of the pairs from earlier ranges, in list order (for each
+      // particle, increasing first particle).
+      for (std::size_t c = 0; c < n_cross; ++c) {
+        const CrossParts& cp = cross_parts_[c];
+        if (!cp.b_gets) continue;
+        const auto q = static_cast<std::size_t>(pairs_.j[static_cast<std::size_t>(crossing_[c])]);
+        if (q < p_begin || q >= p_end) continue;
+        sum_[q].force_N += cp.on_b.force_N;
+        sum_[q].torque_N_m += cp.on_b.torque_N_m;
+      }
+      std::size_t c = cross_first_[static_cast<std::size_t>(r)];  // this range's next pair across
+      for (std::size_t p = p_begin; p < p_end; ++p) {
         // A partner's data is usually first needed here (partners above p have not been
         // visited): ask for the partners of a particle a few places ahead now, so the loads
         // overlap instead of stalling one by one. Prefetches change no result.
         if (p + prefetch_ahead < p_end) prefetch_partners(p + prefetch_ahead);
-        Vec3 f = P.mass_kg[p] * scene_.gravity_m_s2;
-        Vec3 t = Vec3::Zero();
-        // p's incidence entries run in increasing partner: first the pairs (q, p) with q < p
-        // (and, half bowl, the second entry of p with its own image, which holds nothing),
-        // then p's own pairs (p, q), in the order of the list.
-        const auto k_begin = static_cast<std::size_t>(pair_first_[p]), k_end = static_cast<std::size_t>(pair_first_[p + 1]);
-        const std::int32_t e_own = incidence_.start[p + 1] - static_cast<std::int32_t>(k_end - k_begin);
-        for (std::int32_t e = incidence_.start[p]; e < e_own; ++e) {
-          if (contribution_on_[static_cast<std::size_t>(e)]) {
-            f += contribution_[static_cast<std::size_t>(e)].force_N;
-            t += contribution_[static_cast<std::size_t>(e)].torque_N_m;
-          }
-        }
-        for (std::size_t k = k_begin; k < k_end; ++k) {
-          if (static_cast<std::size_t>(pairs_.j[k]) < p_end) {
-            // Pair (p, q) inside the range, reached first here: q's part is kept for q.
+        // Gravity and the parts of the pairs (q, p), q < p, then p's own pairs (p, q) in list
+        // order (increasing q).
+        Vec3 f = sum_[p].force_N;
+        Vec3 t = sum_[p].torque_N_m;
+        const auto k_end = static_cast<std::size_t>(pair_first_[p + 1]);
+        for (auto k = static_cast<std::size_t>(pair_first_[p]); k < k_end; ++k) {
+          const auto q = static_cast<std::size_t>(pairs_.j[k]);
+          if (q < p_end) {
+            // Inside the range: q's part goes to q's sum, which q reads when the walk gets there.
             PairEval ev;
-            if (evaluate_pair<Seam>(k, ev)) {
-              const std::int32_t ej = incidence_.slot_j[k];
+            if (evaluate_pair<Seam>(k, p, ev)) {
               ++touching;
               max_overlap = std::max(max_overlap, ev.overlap_m);
               f += ev.on_a.force_N;
               t += ev.on_a.torque_N_m;
-              contribution_[ej] = ev.on_b;
-              contribution_on_[ej] = ev.b_gets ? 1 : 0;
+              if (ev.b_gets) {
+                sum_[q].force_N += ev.on_b.force_N;
+                sum_[q].torque_N_m += ev.on_b.torque_N_m;
+              }
             }
           } else {
             // Across ranges: evaluated before the walk.
-            const std::int32_t ei = incidence_.slot_i[k];
-            if (contribution_on_[ei]) {
-              f += contribution_[ei].force_N;
-              t += contribution_[ei].torque_N_m;
+            const CrossParts& cp = cross_parts_[c++];
+            if (cp.touching) {
+              f += cp.on_a.force_N;
+              t += cp.on_a.torque_N_m;
             }
           }
         }
@@ -401,12 +406,12 @@ inline void Engine::prefetch_partners(std::size_t p) const {
     const char* line = reinterpret_cast<const char*>(&kin_[static_cast<std::size_t>(pairs_.j[k])]);
     prefetch_line(line);
     prefetch_line(line + 64);
-    // The spring, the dashpots and the partner's kept contribution matter only if the pair
-    // touches: guess from the last step.
+    // The spring, the dashpots and the partner's force sum matter only if the pair touches:
+    // guess from the last step.
     if (pair_active_[k]) {
       prefetch_line(&pair_xi_[k]);
       prefetch_line(&pair_dashpots_[k]);
-      prefetch_line(&contribution_[static_cast<std::size_t>(incidence_.slot_j[k])]);
+      prefetch_line(&sum_[static_cast<std::size_t>(pairs_.j[k])]);
     }
   }
 }
@@ -556,6 +561,7 @@ void Engine::step(double blade_angle_after_rad) {
     P.x_m[p] += dt * P.v_m_s[p];
     kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], P.v_m_s[p] + half * a, P.omega_rad_s[p] + half * alpha,
                          P.v_m_s[p], P.omega_rad_s[p]};
+    sum_[p] = Contribution{P.mass_kg[p] * scene_.gravity_m_s2, Vec3::Zero()};
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
     if (seam && P.x_m[p].y() < 0.0) crossed = 1;
   }

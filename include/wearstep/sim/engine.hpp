@@ -114,7 +114,7 @@ class Engine {
   std::vector<std::uint8_t> wrapped_;  // half bowl: crossed the seam in this step's drift
   std::vector<Vec3> pair_xi_;
   std::vector<std::uint8_t> pair_active_;
-  // Each pair's force and torque on each of its particles, stored in the particles' incidence
+  // Super-quadrics: each pair's force and torque on each of its particles, stored in the particles' incidence
   // order (entry incidence_.slot_i[k] for particle i, slot_j[k] for j), so the per-particle sum
   // reads one contiguous run; `contribution_on_` marks the entries of touching pairs.
   struct Contribution {
@@ -129,10 +129,10 @@ class Engine {
     bool b_gets = true;
     double overlap_m = 0.0;
   };
-  // Spheres: tests pair k for contact; if touching, runs the law (spring updated) and returns
-  // true with the contributions; if not, drops the spring and returns false.
+  // Spheres: tests pair k = (a, b) for contact; if touching, runs the law (spring updated) and
+  // returns true with the contributions; if not, drops the spring and returns false.
   template <bool Seam>
-  [[gnu::always_inline]] inline bool evaluate_pair(std::size_t k, PairEval& ev);
+  [[gnu::always_inline]] inline bool evaluate_pair(std::size_t k, std::size_t a, PairEval& ev);
   // Dashpot coefficients of each pair (from the two masses, set at each rebuild).
   std::vector<Dashpots> pair_dashpots_;
   // What a pair reads of each of its particles, in two cache lines per particle, written by
@@ -147,13 +147,23 @@ class Engine {
   static_assert(sizeof(Kinematics) == 128, "two cache lines per particle");
   std::vector<Kinematics> kin_;
   // Spheres: the particles are cut into contiguous ranges, one per thread, each walked in
-  // order; a pair inside a range is evaluated where its first particle is reached and its
-  // contribution to the second kept for it; a pair across ranges (crossing_) is evaluated
-  // before the walk. pair_first_[p]: the first pair with p as its first particle (pairs_ is
+  // order; a pair inside a range is evaluated where its first particle is reached, its part on
+  // the second added to that particle's sum_; a pair across ranges (crossing_, in list order;
+  // those of range r from cross_first_[r]) is evaluated before the walk, its parts kept in
+  // cross_parts_. pair_first_[p]: the first pair with p as its first particle (pairs_ is
   // sorted by it).
   std::vector<std::size_t> range_start_;
   std::vector<std::int32_t> crossing_;
+  std::vector<std::size_t> cross_first_;
+  struct CrossParts {
+    Contribution on_a, on_b;
+    bool touching = false, b_gets = false;
+  };
+  std::vector<CrossParts> cross_parts_;
   std::vector<std::int32_t> pair_first_;
+  // Spheres: each particle's force and torque so far in the step: gravity (set by the drift),
+  // then the parts of its pairs with lower partners.
+  std::vector<Contribution> sum_;
   std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (ShapeContact::warm_start)
   std::vector<double> pair_gap_;         // super-quadric pairs: certified separation left (m)
   // The previous list during a rebuild (kept to reuse its storage).
