@@ -246,11 +246,12 @@ void Engine::wrap_across_seam() {
   for (std::size_t p = 0; p < n_; ++p) {
     if (!(P.x_m[p].y() < 0.0)) continue;
     wrapped_[p] = 1;
-    for (Vec3* v : {&P.x_m[p], &P.v_m_s[p], &P.omega_rad_s[p], &P.force_N[p], &P.torque_N_m[p], &x_at_build_[p],
-                    &xi_floor_[p], &xi_cyl_[p]})
+    // (The half-step velocities are in the packed record: the state's are rewritten by the kick.)
+    for (Vec3* v : {&P.x_m[p], &P.force_N[p], &P.torque_N_m[p], &x_at_build_[p], &xi_floor_[p], &xi_cyl_[p]})
       *v = half_turn(*v);
     Kinematics& k = kin_[p];
-    k = Kinematics{P.x_m[p], k.radius_m, half_turn(k.v_pred_m_s), half_turn(k.w_pred_rad_s), P.v_m_s[p], P.omega_rad_s[p]};
+    k = Kinematics{P.x_m[p], k.radius_m, half_turn(k.v_pred_m_s), half_turn(k.w_pred_rad_s), half_turn(k.v_m_s),
+                   half_turn(k.omega_rad_s)};
     // Blade springs: the mirrored particle touches the mirrored triangle (blade frame).
     for (int c = 0; c < slot_count_[cur][p]; ++c) {
       BladeSlot& sl = slot_[cur][p * max_blade_contacts_per_particle + c];
@@ -372,8 +373,8 @@ double Engine::compute_forces_impl(double angle_rad) {
         // read the packed kinematics of the drift).
         P.force_N[p] = f;
         P.torque_N_m[p] = t;
-        P.v_m_s[p] += half * f / P.mass_kg[p];
-        P.omega_rad_s[p] += half * t / P.inertia_kg_m2[p].x();
+        P.v_m_s[p] = kin_[p].v_m_s + half * f / P.mass_kg[p];
+        P.omega_rad_s[p] = kin_[p].omega_rad_s + half * t / P.inertia_kg_m2[p].x();
         max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
       }
     }
@@ -447,7 +448,7 @@ inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int
     tally.max_wall_overlap_m = std::max(tally.max_wall_overlap_m, r - x.z());
     floor_active_[p] = 1;
     ++tally.wall;
-  } else {
+  } else if (floor_active_[p]) {  // (written only when set: most particles are off the floor)
     floor_active_[p] = 0;
     xi_floor_[p].setZero();
   }
@@ -462,7 +463,7 @@ inline void Engine::sphere_wall_forces(std::size_t p, const BladePose& pose, int
     tally.max_wall_overlap_m = std::max(tally.max_wall_overlap_m, rho + r - scene_.bowl_radius_m);
     cyl_active_[p] = 1;
     ++tally.wall;
-  } else {
+  } else if (cyl_active_[p]) {
     cyl_active_[p] = 0;
     xi_cyl_[p].setZero();
   }
@@ -554,14 +555,15 @@ void Engine::step(double blade_angle_after_rad) {
   // Half kick, drift, and the predicted end-of-step velocities for the dashpots (second order).
 #pragma omp parallel for schedule(static) reduction(max : max_disp2, crossed)
   for (std::size_t p = 0; p < n_; ++p) {
+    // (The half-step velocities live in the packed record until the walk's kick writes the
+    // state's velocities from them.)
     const Vec3 a = P.force_N[p] / P.mass_kg[p];
     const Vec3 alpha = P.torque_N_m[p] / P.inertia_kg_m2[p].x();
-    P.v_m_s[p] += half * a;
-    P.omega_rad_s[p] += half * alpha;
-    P.x_m[p] += dt * P.v_m_s[p];
-    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], P.v_m_s[p] + half * a, P.omega_rad_s[p] + half * alpha,
-                         P.v_m_s[p], P.omega_rad_s[p]};
-    sum_[p] = Contribution{P.mass_kg[p] * scene_.gravity_m_s2, Vec3::Zero()};
+    const Vec3 v_half = P.v_m_s[p] + half * a;
+    const Vec3 w_half = P.omega_rad_s[p] + half * alpha;
+    P.x_m[p] += dt * v_half;
+    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_half + half * a, w_half + half * alpha, v_half, w_half};
+    sum_[p] = ForceSum{P.mass_kg[p] * scene_.gravity_m_s2, Vec3::Zero()};
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
     if (seam && P.x_m[p].y() < 0.0) crossed = 1;
   }

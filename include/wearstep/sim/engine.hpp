@@ -162,8 +162,11 @@ class Engine {
   std::vector<CrossParts> cross_parts_;
   std::vector<std::int32_t> pair_first_;
   // Spheres: each particle's force and torque so far in the step: gravity (set by the drift),
-  // then the parts of its pairs with lower partners.
-  std::vector<Contribution> sum_;
+  // then the parts of its pairs with lower partners (one cache line each).
+  struct alignas(64) ForceSum {
+    Vec3 force_N, torque_N_m;
+  };
+  std::vector<ForceSum> sum_;
   std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (ShapeContact::warm_start)
   std::vector<double> pair_gap_;         // super-quadric pairs: certified separation left (m)
   // The previous list during a rebuild (kept to reuse its storage).
