@@ -93,12 +93,15 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
       for (long y = std::max(0L, cy - 1); y <= std::min(dims[1] - 1, cy + 1); ++y)
         for (long x = std::max(0L, cx - 1); x <= std::min(dims[0] - 1, cx + 1); ++x) {
           const long c = (z * dims[1] + y) * dims[0] + x;
-          for (std::int32_t e = cell_start[c]; e < cell_start[c + 1]; ++e) {
+          // A cell lists its entries in increasing index (ghosts, numbered from n, last): walk
+          // it from the top down to p, the partners below p are not wanted.
+          for (std::int32_t e = cell_start[c + 1]; e-- > cell_start[c];) {
             const std::int32_t idx = cell_particles[e];
             const bool ghost = static_cast<std::size_t>(idx) >= n;
+            if (!ghost && idx <= static_cast<std::int32_t>(p)) break;
             const std::int32_t q = ghost ? ghost_of[static_cast<std::size_t>(idx) - n] : idx;
             // Real partners above p; images of any partner from p up (p with its own image too).
-            if (ghost ? q < static_cast<std::int32_t>(p) : q <= static_cast<std::int32_t>(p)) continue;
+            if (ghost && q < static_cast<std::int32_t>(p)) continue;
             const double reach = radius_m[p] + radius_m[q] + margin_m;
             if ((point(static_cast<std::size_t>(idx)) - xp).squaredNorm() < reach * reach)
               emit(2 * q + (ghost ? 1 : 0));
