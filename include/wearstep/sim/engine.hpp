@@ -47,7 +47,7 @@ class Engine {
 
  private:
   void rebuild_neighbours();
-  // Spheres, after a rebuild: the particle ranges, the pairs across them and the entry codes.
+  // Spheres, after a rebuild: each particle's first pair, the particle ranges and the pairs across them.
   void plan_sphere_ranges();
   // Spheres: every force of the step (pairs, floor, cylinder, blade) and the second half kick;
   // returns the largest squared speed after it.
@@ -109,14 +109,15 @@ class Engine {
   std::vector<Vec3> f_new_, t_new_;
   // Verlet list with per-pair data aligned to it.
   PairList pairs_;
-  PairIncidence incidence_;
+  PairIncidence incidence_;  // super-quadrics only
   std::vector<Vec3> x_at_build_;
   std::vector<std::uint8_t> wrapped_;  // half bowl: crossed the seam in this step's drift
   std::vector<Vec3> pair_xi_;
   std::vector<std::uint8_t> pair_active_;
-  // Super-quadrics: each pair's force and torque on each of its particles, stored in the particles' incidence
-  // order (entry incidence_.slot_i[k] for particle i, slot_j[k] for j), so the per-particle sum
-  // reads one contiguous run; `contribution_on_` marks the entries of touching pairs.
+  // Super-quadrics: each pair's force and torque on each of its particles, stored in the
+  // particles' incidence order (entry incidence_.slot_i[k] for particle i, slot_j[k] for j), so
+  // the per-particle sum reads one contiguous run; `contribution_on_` marks the entries of
+  // touching pairs.
   struct Contribution {
     Vec3 force_N, torque_N_m;
   };
