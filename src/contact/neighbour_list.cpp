@@ -83,30 +83,43 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
     for (std::size_t p = n_all; p-- > 0;) cell_particles[--fill[cell_of[p]]] = static_cast<std::int32_t>(p);
   }
 
-  // visit(p, emit): emit(key) for each partner of p, key = 2 q + image (sorting keys sorts by (partner, image)).
+  // The entries in cell order, packed: position, radius and the key a partner would have
+  // (2 q + image; the real particles' keys also order them against p: q > p wanted).
+  std::vector<CellEntry>& packed = out.packed;
+  packed.resize(n_all);
+  for (std::size_t e = 0; e < n_all; ++e) {
+    const auto idx = static_cast<std::size_t>(cell_particles[e]);
+    const bool ghost = idx >= n;
+    const std::size_t q = ghost ? static_cast<std::size_t>(ghost_of[idx - n]) : idx;
+    packed[e] = CellEntry{point(idx), radius_m[q], static_cast<std::int32_t>(2 * q + (ghost ? 1 : 0))};
+  }
+
+  // Each particle p takes the keys of its partners: real particles q > p and images of q >= p
+  // (p with its own image too), i.e. key > 2 p, within reach. The three cells of a row in x are
+  // one contiguous run of `packed`, tested without a branch on the outcome.
   std::vector<std::int32_t>& count = out.count;
   count.assign(n + 1, 0);
-  auto visit = [&](std::size_t p, auto&& emit) {
+  const auto visit = [&](std::size_t p, std::vector<std::int32_t>& keys, std::size_t at) -> std::size_t {
     const Vec3& xp = x_m[p];
+    const double r_p = radius_m[p];
+    const auto key_p = static_cast<std::int32_t>(2 * p);
     const long cx = coord(xp, 0), cy = coord(xp, 1), cz = coord(xp, 2);
+    const long x0 = std::max(0L, cx - 1), x1 = std::min(dims[0] - 1, cx + 1);
     for (long z = std::max(0L, cz - 1); z <= std::min(dims[2] - 1, cz + 1); ++z)
-      for (long y = std::max(0L, cy - 1); y <= std::min(dims[1] - 1, cy + 1); ++y)
-        for (long x = std::max(0L, cx - 1); x <= std::min(dims[0] - 1, cx + 1); ++x) {
-          const long c = (z * dims[1] + y) * dims[0] + x;
-          // A cell lists its entries in increasing index (ghosts, numbered from n, last): walk
-          // it from the top down to p, the partners below p are not wanted.
-          for (std::int32_t e = cell_start[c + 1]; e-- > cell_start[c];) {
-            const std::int32_t idx = cell_particles[e];
-            const bool ghost = static_cast<std::size_t>(idx) >= n;
-            if (!ghost && idx <= static_cast<std::int32_t>(p)) break;
-            const std::int32_t q = ghost ? ghost_of[static_cast<std::size_t>(idx) - n] : idx;
-            // Real partners above p; images of any partner from p up (p with its own image too).
-            if (ghost && q < static_cast<std::int32_t>(p)) continue;
-            const double reach = radius_m[p] + radius_m[q] + margin_m;
-            if ((point(static_cast<std::size_t>(idx)) - xp).squaredNorm() < reach * reach)
-              emit(2 * q + (ghost ? 1 : 0));
-          }
+      for (long y = std::max(0L, cy - 1); y <= std::min(dims[1] - 1, cy + 1); ++y) {
+        const long row = (z * dims[1] + y) * dims[0];
+        const std::int32_t e0 = cell_start[row + x0], e1 = cell_start[row + x1 + 1];
+        if (keys.size() < at + static_cast<std::size_t>(e1 - e0)) keys.resize(2 * (at + static_cast<std::size_t>(e1 - e0)) + 64);
+        std::int32_t* out_keys = keys.data();
+        for (std::int32_t e = e0; e < e1; ++e) {
+          const CellEntry& c = packed[static_cast<std::size_t>(e)];
+          const double reach = r_p + c.radius_m + margin_m;
+          const bool hit = c.key > key_p && (c.x_m - xp).squaredNorm() < reach * reach;
+          out_keys[at] = c.key;
+          at += hit ? 1 : 0;
         }
+      }
+    return at;
   };
   // One pass over the particles: each thread walks a contiguous block in order and keeps the
   // keys it finds in its own buffer (reused across rebuilds); the blocks are then copied into
@@ -119,12 +132,13 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
 #pragma omp parallel for schedule(static, 1) num_threads(n_threads)
   for (int t = 0; t < n_threads; ++t) {
     std::vector<std::int32_t>& keys = out.thread_keys[static_cast<std::size_t>(t)];
-    keys.clear();
+    std::size_t at = 0;
     for (std::size_t p = block[static_cast<std::size_t>(t)]; p < block[static_cast<std::size_t>(t) + 1]; ++p) {
-      const std::size_t before = keys.size();
-      visit(p, [&](std::int32_t key) { keys.push_back(key); });
-      count[p + 1] = static_cast<std::int32_t>(keys.size() - before);
+      const std::size_t before = at;
+      at = visit(p, keys, at);
+      count[p + 1] = static_cast<std::int32_t>(at - before);
     }
+    keys.resize(at);
   }
   for (std::size_t p = 0; p < n; ++p) count[p + 1] += count[p];
   out.i.resize(count[n]);

@@ -14,12 +14,21 @@
 
 namespace wearstep {
 
+// One entry of the cell grid, in cell order: position (a ghost's is its image's), radius and
+// the key 2 q + image that a pair with it would carry.
+struct CellEntry {
+  Vec3 x_m;
+  double radius_m;
+  std::int32_t key;
+};
+
 struct PairList {
   std::vector<std::int32_t> i, j;
   std::vector<std::uint8_t> image;  // 1: the pair is i with the image R x_j of j (half bowl)
   std::size_t size() const { return i.size(); }
   // The cell grid of the last build, kept so that rebuilds reuse the storage.
   std::vector<std::int32_t> cell_of, cell_start, cell_particles, count;
+  std::vector<CellEntry> packed;
   std::vector<std::vector<std::int32_t>> thread_keys;  // each thread's keys during a build
 };
 
