@@ -115,10 +115,13 @@ void Engine::rebuild_neighbours() {
   pair_gap_.assign(sq_ ? m : 0, 0.0);
   pair_active_.assign(m, 0);
   std::size_t o = 0;
+  const auto check_dropped = [&](std::size_t e) {
+    if (old_active[e]) throw Error("a touching particle pair left the neighbour list: skin too small or time step too large");
+  };
   const auto key = [](const PairList& l, std::size_t e) { return std::tuple(l.i[e], l.j[e], l.image[e]); };
   for (std::size_t k = 0; k < m && o < old.size(); ++k) {
     while (o < old.size() && key(old, o) < key(pairs_, k)) {
-      if (old_active[o]) throw Error("a touching particle pair left the neighbour list: skin too small or time step too large");
+      check_dropped(o);
       ++o;
     }
     if (o < old.size() && key(old, o) == key(pairs_, k)) {
@@ -131,6 +134,7 @@ void Engine::rebuild_neighbours() {
       ++o;
     }
   }
+  for (; o < old.size(); ++o) check_dropped(o);  // old pairs past the new list's last one
   if (sq_) {
     build_pair_incidence(pairs_, n_, incidence_);
     // Contributions are written before they are read (touching pairs only): size them only.
