@@ -15,6 +15,7 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
   out.i.clear();
   out.j.clear();
   out.image.clear();
+  out.first.assign(n + 1, 0);
   if (n < 2 && !half_bowl) return;
   if (n == 0) return;
   Vec3 lo = x_m[0], hi = x_m[0];
@@ -73,32 +74,26 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
     ++cell_start[c + 1];
   }
   for (long c = 0; c < n_cells; ++c) cell_start[c + 1] += cell_start[c];
-  std::vector<std::int32_t>& cell_particles = out.cell_particles;
-  cell_particles.resize(n_all);
-  // Fill from the back of each cell (cell_start[c + 1] counts down to cell_start[c]), walking
-  // particles backwards so each cell still lists its particles in increasing index.
-  {
-    std::vector<std::int32_t>& fill = out.count;
-    fill.assign(cell_start.begin() + 1, cell_start.end());
-    for (std::size_t p = n_all; p-- > 0;) cell_particles[--fill[cell_of[p]]] = static_cast<std::int32_t>(p);
-  }
-
   // The entries in cell order, packed: position, radius and the key a partner would have
-  // (2 q + image; the real particles' keys also order them against p: q > p wanted).
+  // (2 q + image; the real particles' keys also order them against p: q > p wanted). The order
+  // within a cell does not matter (each particle's keys are sorted at the end).
   std::vector<CellEntry>& packed = out.packed;
   packed.resize(n_all);
-  for (std::size_t e = 0; e < n_all; ++e) {
-    const auto idx = static_cast<std::size_t>(cell_particles[e]);
-    const bool ghost = idx >= n;
-    const std::size_t q = ghost ? static_cast<std::size_t>(ghost_of[idx - n]) : idx;
-    packed[e] = CellEntry{point(idx), radius_m[q], static_cast<std::int32_t>(2 * q + (ghost ? 1 : 0))};
+  {
+    std::vector<std::int32_t>& fill = out.count;
+    fill.assign(cell_start.begin(), cell_start.end() - 1);
+    for (std::size_t e = 0; e < n_all; ++e) {
+      const bool ghost = e >= n;
+      const std::size_t q = ghost ? static_cast<std::size_t>(ghost_of[e - n]) : e;
+      packed[static_cast<std::size_t>(fill[cell_of[e]]++)] =
+          CellEntry{point(e), radius_m[q], static_cast<std::int32_t>(2 * q + (ghost ? 1 : 0))};
+    }
   }
 
   // Each particle p takes the keys of its partners: real particles q > p and images of q >= p
   // (p with its own image too), i.e. key > 2 p, within reach. The three cells of a row in x are
   // one contiguous run of `packed`, tested without a branch on the outcome.
-  std::vector<std::int32_t>& count = out.count;
-  count.assign(n + 1, 0);
+  std::vector<std::int32_t>& count = out.first;  // per particle, then (prefix sums) first pair
   const auto visit = [&](std::size_t p, std::vector<std::int32_t>& keys, std::size_t at) -> std::size_t {
     const Vec3& xp = x_m[p];
     const double r_p = radius_m[p];

@@ -156,16 +156,12 @@ void Engine::rebuild_neighbours() {
 void Engine::plan_sphere_ranges() {
   const std::size_t m = pairs_.size();
   if (m >= (std::size_t{1} << 31) - 1) throw Error("too many particle pairs in the neighbour list (over 2^31)");
-  // The pairs of each particle as first member: pairs_ is sorted by i.
-  pair_first_.assign(n_ + 1, 0);
-  for (std::size_t k = 0; k < m; ++k) ++pair_first_[static_cast<std::size_t>(pairs_.i[k]) + 1];
-  for (std::size_t p = 0; p < n_; ++p) pair_first_[p + 1] += pair_first_[p];
   // One range per thread, cut where the work (the list pairs, plus a few pairs' worth per
   // particle for the walls) is shared evenly. The cuts only decide who computes what: every
   // contribution and every sum is the same for any cuts.
   const auto n_ranges = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
   constexpr std::int64_t per_particle = 2;
-  const auto work = [&](std::size_t p) { return std::int64_t{pair_first_[p]} + per_particle * static_cast<std::int64_t>(p); };
+  const auto work = [&](std::size_t p) { return std::int64_t{pairs_.first[p]} + per_particle * static_cast<std::int64_t>(p); };
   const std::int64_t total = work(n_);
   range_start_.assign(n_ranges + 1, n_);
   range_start_[0] = 0;
@@ -347,8 +343,8 @@ double Engine::compute_forces_impl(double angle_rad) {
         // order (increasing q).
         Vec3 f = sum_[p].force_N;
         Vec3 t = sum_[p].torque_N_m;
-        const auto k_end = static_cast<std::size_t>(pair_first_[p + 1]);
-        for (auto k = static_cast<std::size_t>(pair_first_[p]); k < k_end; ++k) {
+        const auto k_end = static_cast<std::size_t>(pairs_.first[p + 1]);
+        for (auto k = static_cast<std::size_t>(pairs_.first[p]); k < k_end; ++k) {
           const auto q = static_cast<std::size_t>(pairs_.j[k]);
           if (q < p_end) {
             // Inside the range: q's part goes to q's sum, which q reads when the walk gets there.
@@ -406,8 +402,8 @@ inline void prefetch_line(const void* address) {
 }  // namespace
 
 inline void Engine::prefetch_partners(std::size_t p) const {
-  const auto k_end = static_cast<std::size_t>(pair_first_[p + 1]);
-  for (auto k = static_cast<std::size_t>(pair_first_[p]); k < k_end; ++k) {
+  const auto k_end = static_cast<std::size_t>(pairs_.first[p + 1]);
+  for (auto k = static_cast<std::size_t>(pairs_.first[p]); k < k_end; ++k) {
     const char* line = reinterpret_cast<const char*>(&kin_[static_cast<std::size_t>(pairs_.j[k])]);
     prefetch_line(line);
     prefetch_line(line + 64);

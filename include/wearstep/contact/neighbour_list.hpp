@@ -26,9 +26,11 @@ struct PairList {
   std::vector<std::int32_t> i, j;
   std::vector<std::uint8_t> image;  // 1: the pair is i with the image R x_j of j (half bowl)
   std::size_t size() const { return i.size(); }
+  // first[p]: index of particle p's first pair as i (its pairs are first[p] .. first[p + 1] - 1).
+  std::vector<std::int32_t> first;
   // The cell grid of the last build, kept so that rebuilds reuse the storage.
-  std::vector<std::int32_t> cell_of, cell_start, cell_particles, count;
-  std::vector<CellEntry> packed;
+  std::vector<std::int32_t> cell_of, cell_start, count;
+  std::vector<CellEntry> packed;  // the grid's entries, cell by cell
   std::vector<std::vector<std::int32_t>> thread_keys;  // each thread's keys during a build
 };
 

@@ -47,7 +47,7 @@ class Engine {
 
  private:
   void rebuild_neighbours();
-  // Spheres, after a rebuild: each particle's first pair, the particle ranges and the pairs across them.
+  // Spheres, after a rebuild: the particle ranges and the pairs across them.
   void plan_sphere_ranges();
   // Spheres: every force of the step (pairs, floor, cylinder, blade) and the second half kick;
   // returns the largest squared speed after it.
@@ -151,8 +151,7 @@ class Engine {
   // order; a pair inside a range is evaluated where its first particle is reached, its part on
   // the second added to that particle's sum_; a pair across ranges (crossing_, in list order;
   // those of range r from cross_first_[r]) is evaluated before the walk, its parts kept in
-  // cross_parts_. pair_first_[p]: the first pair with p as its first particle (pairs_ is
-  // sorted by it).
+  // cross_parts_. A particle's own pairs are pairs_.first[p] .. pairs_.first[p + 1] - 1.
   std::vector<std::size_t> range_start_;
   std::vector<std::int32_t> crossing_;
   std::vector<std::size_t> cross_first_;
@@ -161,7 +160,6 @@ class Engine {
     bool touching = false, b_gets = false;
   };
   std::vector<CrossParts> cross_parts_;
-  std::vector<std::int32_t> pair_first_;
   // Spheres: each particle's force and torque so far in the step: gravity (set by the drift),
   // then the parts of its pairs with lower partners (one cache line each).
   struct alignas(64) ForceSum {
