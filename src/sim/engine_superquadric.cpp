@@ -12,6 +12,7 @@
 #include <omp.h>
 
 #include "wearstep/core/error.hpp"
+#include "wearstep/core/prefetch.hpp"
 #include "wearstep/physics/contact_law.hpp"
 #include "wearstep/physics/contact_point.hpp"
 #include "wearstep/physics/rotation.hpp"
@@ -29,6 +30,17 @@ void Engine::compute_pair_forces_sq() {
     ContactCounters& cc = thread_counters_[static_cast<std::size_t>(omp_get_thread_num())].c;
 #pragma omp for schedule(dynamic, 1024)
     for (std::size_t k = 0; k < m; ++k) {
+      // The second particle's records are scattered: ask for those of a pair a few ahead (the
+      // first particle's come in order). Prefetches change no result.
+      if (k + sq_prefetch_ahead < m) {
+        const auto q = static_cast<std::size_t>(pairs_.j[k + sq_prefetch_ahead]);
+        const char* line = reinterpret_cast<const char*>(&kin_[q]);
+        prefetch_line(line);
+        prefetch_line(line + 64);
+        prefetch_line(&shape_[q]);
+        prefetch_line(&rot_[q]);
+        prefetch_line(reinterpret_cast<const char*>(&rot_[q]) + 64);
+      }
       const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
       const Kinematics& ka = kin_[static_cast<std::size_t>(a)];
       const Kinematics& kb = kin_[static_cast<std::size_t>(b)];

@@ -63,6 +63,7 @@ class Engine {
   // Spheres: prefetches the data of the pairs particle p evaluates (its partners' kinematics).
   inline void prefetch_partners(std::size_t p) const;
   static constexpr std::size_t prefetch_ahead = 4;
+  static constexpr std::size_t sq_prefetch_ahead = 8;  // pairs ahead, super-quadric pair pass
   // Floor, cylinder and blade on sphere p (after its pair forces): adds to f and t, writes the
   // wall springs and blade slots of p.
   inline void sphere_wall_forces(std::size_t p, const BladePose& pose, int old, int nxt, Vec3& f, Vec3& t,
@@ -160,8 +161,8 @@ class Engine {
     bool touching = false, b_gets = false;
   };
   std::vector<CrossParts> cross_parts_;
-  // Spheres: each particle's force and torque so far in the step: gravity (set by the drift),
-  // then the parts of its pairs with lower partners (one cache line each).
+  // Spheres: each particle's force and torque so far in the step: gravity (set back to it when
+  // the walk has read the sum, for the next step), then the parts of its pairs with lower partners (one cache line each).
   struct alignas(64) ForceSum {
     Vec3 force_N, torque_N_m;
   };
