@@ -827,6 +827,48 @@ TEST_CASE("cylinder inner wall contact matches surface sampling", "[superquadric
   }
 }
 
+TEST_CASE("cylinder bound: never rules out a particle that touches the wall, rules out those clearly inside", "[superquadric]") {
+  // Against the full search: over random shapes, orientations and distances from the wall, a
+  // particle ruled out must not touch (and its surface samples must stay inside), and a particle
+  // whose full search finds it further than its bound's slack r^2 / rho inside must be ruled out.
+  std::mt19937_64 rng(29);
+  const double R = 20.0;
+  int ruled_out = 0, touching = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const SuperQuadric s{1.0, uniform(rng, 0.5, 1), uniform(rng, 0.5, 1), uniform(rng, 2, 8)};
+    const double r_bound = superquadric_bounding_radius_m(s);
+    const Quat q = random_quat(rng);
+    const Mat3 Rm = q.normalized().toRotationMatrix();
+    const double phi = uniform(rng, -pi, pi);
+    const Vec3 u(std::cos(phi), std::sin(phi), 0);
+    const double h = superquadric_support(s, Rm.transpose() * u);
+    const Vec3 x = (R - h + uniform(rng, -0.3, 0.05)) * u + Vec3(0, 0, 1);
+    const ShapeContact c = superquadric_cylinder_inner_contact(s, x, q, R);
+    const bool may = superquadric_cylinder_may_touch(s, x, Rm, r_bound, R);
+    touching += c.touching ? 1 : 0;
+    if (!may) {
+      ++ruled_out;
+      INFO("trial " << trial << " overlap " << c.overlap_m);
+      CHECK_FALSE(c.touching);
+      double brute = -1e300;
+      const int N = 60;
+      for (int i = 0; i <= N; ++i)
+        for (int j = 0; j < 2 * N; ++j) {
+          const Vec3 p = x + Rm * surface_point(s, -0.5 * pi + pi * i / N, -pi + pi * j / N);
+          brute = std::max(brute, std::hypot(p.x(), p.y()) - R);
+        }
+      CHECK(brute < 0.0);
+    } else {
+      // Ruled in: then the particle comes within the bound's slack of the wall.
+      const double rho = std::hypot(x.x(), x.y());
+      CHECK(c.overlap_m > -(r_bound * r_bound / rho) * 1.01 - 1e-12);
+    }
+  }
+  // Both outcomes occur (the trials span touching and clearly inside).
+  CHECK(ruled_out > 100);
+  CHECK(touching > 30);
+}
+
 TEST_CASE("triangle contact of spheres matches the exact closest point and blocky faces are closed form", "[superquadric]") {
   std::mt19937_64 rng(23);
   const Vec3 a(0, 0, 0), b(2, 0, 0), c(0.3, 1.5, 0.2);

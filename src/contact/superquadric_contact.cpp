@@ -727,12 +727,12 @@ struct FeatureMask {
   bool vertex[3] = {true, true, true};  // a, b, c
 };
 
-ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Quat& q, const Vec3& a_m, const Vec3& b_m,
-                              const Vec3& c_m, const ShapeContactOptions& o, const FeatureMask& mask,
+// R: the particle's rotation matrix (of q normalised); r_bound: its bounding radius.
+ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound, const Vec3& a_m,
+                              const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& o, const FeatureMask& mask,
                               TriangleFeature& feature) {
   ShapeContact best;
   feature = TriangleFeature::face;
-  const Mat3 R = q.normalized().toRotationMatrix();
   const Body bA{&A, Vec3::Zero(), R};
   const Vec3 v[3] = {a_m - x, b_m - x, c_m - x};  // relative to the particle centre
   Vec3 N = (v[1] - v[0]).cross(v[2] - v[0]);
@@ -762,7 +762,6 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Quat& 
     }
   }
 
-  const double r_bound = superquadric_bounding_radius_m(A);
   double f_best = std::numeric_limits<double>::infinity();
   Vec3 n_best = N, p_best = Vec3::Zero();
   // Edges: normals n(theta) = cos theta N + sin theta u across the edge, theta in [0, pi].
@@ -907,6 +906,18 @@ ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x, co
   return c;
 }
 
+bool superquadric_cylinder_may_touch(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound,
+                                     double cylinder_radius_m) {
+  const double rho2 = x.x() * x.x() + x.y() * x.y();
+  if (!(rho2 > 0.0)) return true;
+  const double rho = std::sqrt(rho2);
+  const Vec3 u(x.x() / rho, x.y() / rho, 0.0);
+  // |p_xy|^2 = rho^2 + 2 rho (u . s) + |s_xy|^2 for the point p = x + s; u . s <= h_u, |s| <= r.
+  const double h_u = superquadric_support(A, R.transpose() * u);
+  const double reach2 = rho2 + 2.0 * rho * h_u + r_bound * r_bound;
+  return !(reach2 * (1.0 + 1e-12) < cylinder_radius_m * cylinder_radius_m);  // (a margin for rounding)
+}
+
 ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Vec3& x, const Quat& q,
                                                  double bowl_radius_m) {
   ShapeContact c;
@@ -954,27 +965,10 @@ ShapeContact superquadric_triangle_contact(const SuperQuadric& A, const Vec3& x,
                                            const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& o,
                                            TriangleFeature* feature) {
   TriangleFeature f;
-  const ShapeContact c = triangle_contact(A, x, q, a_m, b_m, c_m, o, FeatureMask{}, f);
+  const ShapeContact c = triangle_contact(A, x, q.normalized().toRotationMatrix(), superquadric_bounding_radius_m(A), a_m,
+                                         b_m, c_m, o, FeatureMask{}, f);
   if (feature) *feature = f;
   return c;
-}
-
-MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F) {
-  MeshAdjacency adj;
-  const int nv = static_cast<int>(V.rows());
-  adj.vert_start.assign(nv + 1, 0);
-  for (int t = 0; t < F.rows(); ++t)
-    for (int k = 0; k < 3; ++k) {
-      const int vi = F(t, k);
-      if (vi < 0 || vi >= nv) throw Error("mesh: vertex index out of range in triangle " + std::to_string(t));
-      ++adj.vert_start[vi + 1];
-    }
-  for (int v = 0; v < nv; ++v) adj.vert_start[v + 1] += adj.vert_start[v];
-  adj.vert_tri.assign(adj.vert_start[nv], 0);
-  std::vector<std::int32_t> fill(adj.vert_start.begin(), adj.vert_start.end() - 1);
-  for (int t = 0; t < F.rows(); ++t)
-    for (int k = 0; k < 3; ++k) adj.vert_tri[fill[F(t, k)]++] = t;
-  return adj;
 }
 
 namespace {
@@ -1004,6 +998,40 @@ bool edge_is_flat(const MatrixX3d& V, const MatrixX3i& F, const MeshAdjacency& a
   }
   return false;  // a boundary edge: keep it
 }
+
+}  // namespace
+
+MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F) {
+  MeshAdjacency adj;
+  const int nv = static_cast<int>(V.rows());
+  adj.vert_start.assign(nv + 1, 0);
+  for (int t = 0; t < F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int vi = F(t, k);
+      if (vi < 0 || vi >= nv) throw Error("mesh: vertex index out of range in triangle " + std::to_string(t));
+      ++adj.vert_start[vi + 1];
+    }
+  for (int v = 0; v < nv; ++v) adj.vert_start[v + 1] += adj.vert_start[v];
+  adj.vert_tri.assign(adj.vert_start[nv], 0);
+  std::vector<std::int32_t> fill(adj.vert_start.begin(), adj.vert_start.end() - 1);
+  for (int t = 0; t < F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) adj.vert_tri[fill[F(t, k)]++] = t;
+  adj.normal.resize(static_cast<std::size_t>(F.rows()));
+  for (int t = 0; t < F.rows(); ++t) adj.normal[static_cast<std::size_t>(t)] = triangle_normal(V, F, t);
+  adj.flat.assign(static_cast<std::size_t>(F.rows()), 0);
+  for (int t = 0; t < F.rows(); ++t) {
+    const Vec3& N = adj.normal[static_cast<std::size_t>(t)];
+    std::uint8_t bits = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (edge_is_flat(V, F, adj, t, F(t, k), F(t, (k + 1) % 3), N)) bits |= static_cast<std::uint8_t>(1 << k);
+      if (vertex_is_flat(V, F, adj, F(t, k), N)) bits |= static_cast<std::uint8_t>(1 << (3 + k));
+    }
+    adj.flat[static_cast<std::size_t>(t)] = bits;
+  }
+  return adj;
+}
+
+namespace {
 
 // No vertex of a triangle around vertex vi lies further along n than vi itself.
 bool extreme_at(const MatrixX3d& V, const MatrixX3i& F, const MeshAdjacency& adj, int vi, const Vec3& n) {
@@ -1057,7 +1085,10 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
                                const MatrixX3i& F, const MeshAdjacency& adj, const std::int32_t* candidates,
                                int n_candidates, SuperquadricMeshContact* out, int max_out,
                                const ShapeContactOptions& o, ContactCounters* counters) {
+  if (adj.normal.size() != static_cast<std::size_t>(F.rows()) || adj.flat.size() != adj.normal.size())
+    throw Error("super-quadric mesh contact: the mesh adjacency was built for another mesh");
   const double r_bound = superquadric_bounding_radius_m(A);
+  const Mat3 R = q.normalized().toRotationMatrix();
   const int n_tri = candidates ? n_candidates : static_cast<int>(F.rows());
   int n_out = 0;
   for (int ci = 0; ci < n_tri; ++ci) {
@@ -1068,15 +1099,16 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
     const Vec3 lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
     const Vec3 gap = (lo - x).cwiseMax(x - hi).cwiseMax(Vec3::Zero());
     if (gap.squaredNorm() > r_bound * r_bound) continue;
-    const Vec3 N = triangle_normal(V, F, t);
+    const Vec3& N = adj.normal[static_cast<std::size_t>(t)];
     if (std::abs(N.dot(x - a)) > r_bound) continue;
     FeatureMask mask;
+    const std::uint8_t flat = adj.flat[static_cast<std::size_t>(t)];
     for (int k = 0; k < 3; ++k) {
-      mask.edge[k] = !edge_is_flat(V, F, adj, t, vi[k], vi[(k + 1) % 3], N);
-      mask.vertex[k] = !vertex_is_flat(V, F, adj, vi[k], N);
+      mask.edge[k] = (flat & (1 << k)) == 0;
+      mask.vertex[k] = (flat & (1 << (3 + k))) == 0;
     }
     TriangleFeature feature;
-    const ShapeContact sc = triangle_contact(A, x, q, a, b, c, o, mask, feature);
+    const ShapeContact sc = triangle_contact(A, x, R, r_bound, a, b, c, o, mask, feature);
     if (counters) count_contact(*counters, sc);
     if (!sc.touching) continue;
     // Genuine: the feature is extreme along n for the mesh around it too.

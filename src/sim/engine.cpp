@@ -41,6 +41,9 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     turn_rad_.assign(n_, 0.0);
     for (std::size_t p = 0; p < n_; ++p) {
       shape_[p] = particle_shape(P, p);
+      // Pair and wall tests take the state's radius as the bounding radius.
+      if (!(P.radius_m[p] >= superquadric_bounding_radius_m(shape_[p]) * (1.0 - 1e-12)))
+        throw Error("particle " + std::to_string(p) + ": its radius_m is smaller than its super-quadric's bounding radius");
       q_[p] = particle_orientation(P, p);
       rot_[p] = q_[p].normalized().toRotationMatrix();
     }

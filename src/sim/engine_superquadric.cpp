@@ -144,7 +144,10 @@ void Engine::compute_particle_forces_sq(double angle_rad) {
                  [&] { return superquadric_plane_contact(shape_[p], x, q_[p], Vec3::Zero(), Vec3::UnitZ()); },
                  xi_floor_[p], floor_active_[p]);
       const double reach = scene_.bowl_radius_m - R;  // the cylinder is in reach beyond this radius
-      still_wall(scene_.has_cylinder && (reach <= 0.0 || x.x() * x.x() + x.y() * x.y() > reach * reach),
+      // (In reach of the bounding sphere, then a bound from one support evaluation: most of the
+      // particles in reach are not touching, and the full search takes dozens.)
+      still_wall(scene_.has_cylinder && (reach <= 0.0 || x.x() * x.x() + x.y() * x.y() > reach * reach) &&
+                     superquadric_cylinder_may_touch(shape_[p], x, rot_[p], R, scene_.bowl_radius_m),
                  [&] { return superquadric_cylinder_inner_contact(shape_[p], x, q_[p], scene_.bowl_radius_m); },
                  xi_cyl_[p], cyl_active_[p]);
       // Blade.

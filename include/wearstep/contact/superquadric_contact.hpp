@@ -105,6 +105,14 @@ ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x_m, 
 ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Vec3& x_m, const Quat& q,
                                                  double bowl_radius_m);
 
+// False when the particle provably stays inside the cylinder of radius R about the z axis (so
+// superquadric_cylinder_inner_contact would find no contact), from one support evaluation: with
+// rho the centre's distance from the axis, u its radial direction, h_u the particle's support
+// along u and r its bounding radius, every point of the particle lies within
+// sqrt(rho^2 + 2 rho h_u + r^2) of the axis. R_body: the particle's rotation matrix.
+bool superquadric_cylinder_may_touch(const SuperQuadric& A, const Vec3& x_m, const Eigen::Matrix3d& R_body,
+                                     double bounding_radius_m, double cylinder_radius_m);
+
 // Super-quadric against triangle (a, b, c), counter-clockwise seen from the front (the face of a
 // closed, outward-oriented mesh). Overlap as for pairs with B the triangle, searched feature by
 // feature over their normal cones:
@@ -124,10 +132,15 @@ ShapeContact superquadric_triangle_contact(const SuperQuadric& A, const Vec3& x_
                                            const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& options = {},
                                            TriangleFeature* feature = nullptr);
 
-// Triangles around each vertex of a mesh (CSR), built once per mesh.
+// Triangles around each vertex of a mesh (CSR), and what of each triangle depends on the mesh
+// alone, built once per mesh (rebuild it whenever a vertex moves).
 struct MeshAdjacency {
   std::vector<std::int32_t> vert_start;  // #V + 1
   std::vector<std::int32_t> vert_tri;    // triangles around vertex v: vert_tri[vert_start[v] .. vert_start[v+1])
+  std::vector<Vec3> normal;              // unit normal of each triangle
+  // Per triangle: bit k set if edge k (ab, bc, ca) lies between coplanar triangles, bit 3 + k if
+  // vertex k lies inside a flat region (those features are never searched: see below).
+  std::vector<std::uint8_t> flat;
 };
 MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F);
 
