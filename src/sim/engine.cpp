@@ -37,8 +37,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     q_.resize(n_);
     rot_.resize(n_);
     omega_body_.assign(n_, Vec3::Zero());
-    drift_m_.assign(n_, Vec3::Zero());
-    turn_rad_.assign(n_, 0.0);
+    motion_.assign(n_, Motion{Vec3::Zero(), 0.0});
     for (std::size_t p = 0; p < n_; ++p) {
       shape_[p] = particle_shape(P, p);
       // Pair and wall tests take the state's radius as the bounding radius.

@@ -40,6 +40,7 @@ void Engine::compute_pair_forces_sq() {
         prefetch_line(&shape_[q]);
         prefetch_line(&rot_[q]);
         prefetch_line(reinterpret_cast<const char*>(&rot_[q]) + 64);
+        prefetch_line(&motion_[q]);
       }
       const std::int32_t a = pairs_.i[k], b = pairs_.j[k];
       const Kinematics& ka = kin_[static_cast<std::size_t>(a)];
@@ -61,8 +62,10 @@ void Engine::compute_pair_forces_sq() {
       // point of a body moves further). While the gap outlasts that motion the pair cannot
       // touch, and the search is skipped (warm start kept as it is).
       if (pair_gap_[k] > 0.0) {
-        const double motion = ((drift_m_[a] - drift_m_[b]).norm() + ka.radius_m * turn_rad_[a] +
-                               kb.radius_m * turn_rad_[b]) * (1.0 + 1e-9);
+        const Motion& ma = motion_[static_cast<std::size_t>(a)];
+        const Motion& mb = motion_[static_cast<std::size_t>(b)];
+        const double motion =
+            ((ma.drift_m - mb.drift_m).norm() + ka.radius_m * ma.turn_rad + kb.radius_m * mb.turn_rad) * (1.0 + 1e-9);
         if (pair_gap_[k] > motion) {
           pair_gap_[k] -= motion;
           continue;
@@ -183,7 +186,7 @@ void Engine::step_superquadric(double blade_angle_after_rad) {
     P.v_m_s[p] += half * a;
     const Vec3 x_old = P.x_m[p];
     P.x_m[p] += dt * P.v_m_s[p];
-    drift_m_[p] = P.x_m[p] - x_old;
+    motion_[p].drift_m = P.x_m[p] - x_old;
     const Vec3 v_pred = P.v_m_s[p] + half * a;
     RotationState rs{q_[p], q_[p].conjugate() * P.omega_rad_s[p]};
     const Vec3& I = P.inertia_kg_m2[p];
@@ -194,7 +197,7 @@ void Engine::step_superquadric(double blade_angle_after_rad) {
       const Quat dq = q_[p].conjugate() * rs.q;
       const double sv = dq.vec().norm(), cw = std::abs(dq.w());
       const double angle = sv < 0.1 * cw ? 2.0 * sv / cw : 2.0 * std::atan2(sv, cw);
-      turn_rad_[p] = angle * (1.0 + 1e-9) + 1e-15;
+      motion_[p].turn_rad = angle * (1.0 + 1e-9) + 1e-15;
     }
     q_[p] = rs.q;
     rot_[p] = rs.q.normalized().toRotationMatrix();

@@ -180,10 +180,14 @@ class Engine {
   std::vector<Quat> q_;
   std::vector<Eigen::Matrix3d> rot_;  // q_ as a rotation matrix (body to world), set with q_ in the drift
   std::vector<Vec3> omega_body_;
-  // This step's drift of each super-quadric: displacement and rotation angle (bounds the change
-  // of any separation, for the certified-gap skip).
-  std::vector<Vec3> drift_m_;
-  std::vector<double> turn_rad_;
+  // This step's drift of each super-quadric: displacement and a bound on its rotation angle
+  // (they bound the change of any separation, for the certified-gap skip), side by side: the
+  // gap test reads both for the second particle of a pair, in one line.
+  struct alignas(32) Motion {
+    Vec3 drift_m;
+    double turn_rad;
+  };
+  std::vector<Motion> motion_;
   struct alignas(64) PaddedCounters {
     ContactCounters c;
   };
