@@ -55,11 +55,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     wrapped_.assign(n_, 0);
   }
   kin_.resize(n_);
-  if (!sq_) {
-    // Each particle's sum starts at its weight; the walk sets it back to that once it has read it.
-    sum_.resize(n_);
-    for (std::size_t p = 0; p < n_; ++p) sum_[p] = ForceSum{P.mass_kg[p] * scene_.gravity_m_s2, Vec3::Zero()};
-  }
+  if (!sq_) sum_.resize(n_);
 
   rebuild_neighbours();
   // Pair histories: both lists are sorted by (a, b, image); walk them together.
@@ -303,9 +299,9 @@ double Engine::compute_forces_impl(double angle_rad) {
   double max_overlap = counters_.max_overlap_particle_m, max_wall_overlap = counters_.max_overlap_wall_m;
   // Each particle's force is gravity, then its pair parts in increasing partner index, then
   // floor, cylinder and blade: a fixed order whatever the thread count or the ranges. sum_[q]
-  // starts at gravity (set when the last walk read it) and takes the parts of the pairs (p, q),
-  // p < q, as they are evaluated: first those from earlier ranges, then those of q's range in
-  // walk order, both in increasing p. (The b side takes -F, and f + (-F) is f - F exactly.)
+  // starts at gravity (the drift) and takes the parts of the pairs (p, q), p < q, as they are
+  // evaluated: first those from earlier ranges, then those of q's range in walk order, both in
+  // increasing p. (The b side takes -F, and f + (-F) is f - F exactly.)
 #pragma omp parallel reduction(+ : touching, wall_count, blade_count) \
     reduction(max : too_many_blade_contacts, max_overlap, max_wall_overlap, max_speed2)
   {
@@ -350,9 +346,6 @@ double Engine::compute_forces_impl(double angle_rad) {
         // order (increasing q).
         Vec3 f = sum_[p].force_N;
         Vec3 t = sum_[p].torque_N_m;
-        const double mass = P.mass_kg[p];
-        // Nothing adds to p's sum after this in the step: it starts the next step at p's weight.
-        sum_[p] = ForceSum{mass * scene_.gravity_m_s2, Vec3::Zero()};
         const auto k_end = static_cast<std::size_t>(pairs_.first[p + 1]);
         for (auto k = static_cast<std::size_t>(pairs_.first[p]); k < k_end; ++k) {
           const auto q = static_cast<std::size_t>(pairs_.j[k]);
@@ -383,7 +376,7 @@ double Engine::compute_forces_impl(double angle_rad) {
         // read the packed kinematics of the drift).
         P.force_N[p] = f;
         P.torque_N_m[p] = t;
-        P.v_m_s[p] = kin_[p].v_m_s + half * f / mass;
+        P.v_m_s[p] = kin_[p].v_m_s + half * f / P.mass_kg[p];
         P.omega_rad_s[p] = kin_[p].omega_rad_s + half * t / P.inertia_kg_m2[p].x();
         max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
       }
@@ -561,6 +554,7 @@ void Engine::step(double blade_angle_after_rad) {
     const Vec3 w_half = P.omega_rad_s[p] + half * alpha;
     P.x_m[p] += dt * v_half;
     kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_half + half * a, w_half + half * alpha, v_half, w_half};
+    sum_[p] = ForceSum{P.mass_kg[p] * scene_.gravity_m_s2, Vec3::Zero()};
     max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
     if (seam && P.x_m[p].y() < 0.0) crossed = 1;
   }

@@ -161,8 +161,8 @@ class Engine {
     bool touching = false, b_gets = false;
   };
   std::vector<CrossParts> cross_parts_;
-  // Spheres: each particle's force and torque so far in the step: gravity (set back to it when
-  // the walk has read the sum, for the next step), then the parts of its pairs with lower partners (one cache line each).
+  // Spheres: each particle's force and torque so far in the step: gravity (set by the drift),
+  // then the parts of its pairs with lower partners (one cache line each).
   struct alignas(64) ForceSum {
     Vec3 force_N, torque_N_m;
   };
