@@ -981,20 +981,20 @@ Vec3 triangle_normal(const MatrixX3d& V, const MatrixX3i& F, int t) {
 }
 
 // Every triangle around vertex vi has the same normal (the vertex lies inside a flat region).
-bool vertex_is_flat(const MatrixX3d& V, const MatrixX3i& F, const MeshAdjacency& adj, int vi, const Vec3& N) {
+// adj.normal must be filled.
+bool vertex_is_flat(const MeshAdjacency& adj, int vi, const Vec3& N) {
   for (int e = adj.vert_start[vi]; e < adj.vert_start[vi + 1]; ++e)
-    if (triangle_normal(V, F, adj.vert_tri[e]).dot(N) < 1.0 - 1e-12) return false;
+    if (adj.normal[static_cast<std::size_t>(adj.vert_tri[e])].dot(N) < 1.0 - 1e-12) return false;
   return true;
 }
 
-// The other triangle on edge (va, vb) has the same normal.
-bool edge_is_flat(const MatrixX3d& V, const MatrixX3i& F, const MeshAdjacency& adj, int t, int va, int vb,
-                  const Vec3& N) {
+// The other triangle on edge (va, vb) has the same normal. adj.normal must be filled.
+bool edge_is_flat(const MatrixX3i& F, const MeshAdjacency& adj, int t, int va, int vb, const Vec3& N) {
   for (int e = adj.vert_start[va]; e < adj.vert_start[va + 1]; ++e) {
     const int s = adj.vert_tri[e];
     if (s == t) continue;
     if (F(s, 0) != vb && F(s, 1) != vb && F(s, 2) != vb) continue;
-    return triangle_normal(V, F, s).dot(N) >= 1.0 - 1e-12;
+    return adj.normal[static_cast<std::size_t>(s)].dot(N) >= 1.0 - 1e-12;
   }
   return false;  // a boundary edge: keep it
 }
@@ -1023,8 +1023,8 @@ MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F) {
     const Vec3& N = adj.normal[static_cast<std::size_t>(t)];
     std::uint8_t bits = 0;
     for (int k = 0; k < 3; ++k) {
-      if (edge_is_flat(V, F, adj, t, F(t, k), F(t, (k + 1) % 3), N)) bits |= static_cast<std::uint8_t>(1 << k);
-      if (vertex_is_flat(V, F, adj, F(t, k), N)) bits |= static_cast<std::uint8_t>(1 << (3 + k));
+      if (edge_is_flat(F, adj, t, F(t, k), F(t, (k + 1) % 3), N)) bits |= static_cast<std::uint8_t>(1 << k);
+      if (vertex_is_flat(adj, F(t, k), N)) bits |= static_cast<std::uint8_t>(1 << (3 + k));
     }
     adj.flat[static_cast<std::size_t>(t)] = bits;
   }
