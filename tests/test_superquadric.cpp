@@ -83,6 +83,18 @@ Vec3 surface_point(const SuperQuadric& s, double eta, double omega) {
           s.c_m * sp(std::sin(eta))};
 }
 
+// How far the particle (centre x, rotation Rm) reaches past the cylinder of radius R about the z
+// axis, by sampling its surface on an N x 2N grid of the parametrisation (negative: inside).
+double sampled_cylinder_depth(const SuperQuadric& s, const Vec3& x, const Mat3& Rm, double R, int N) {
+  double depth = -1e300;
+  for (int i = 0; i <= N; ++i)
+    for (int j = 0; j < 2 * N; ++j) {
+      const Vec3 p = x + Rm * surface_point(s, -0.5 * pi + pi * i / N, -pi + pi * j / N);
+      depth = std::max(depth, std::hypot(p.x(), p.y()) - R);
+    }
+  return depth;
+}
+
 // ---- Independent reference for the penetration depth: a direction search with no derivatives.
 // A Fibonacci sphere picks the basin, then Nelder-Mead refines down to a simplex of step_min; a
 // second start from the best grid direction away from the first answer guards against a second
@@ -810,13 +822,7 @@ TEST_CASE("cylinder inner wall contact matches surface sampling", "[superquadric
     const double h = superquadric_support(s, Rm.transpose() * u);
     const Vec3 x = (R - h + 0.01) * u + Vec3(0, 0, 1);
     const ShapeContact c = superquadric_cylinder_inner_contact(s, x, q, R);
-    double brute = -1e300;
-    const int N = 600;
-    for (int i = 0; i <= N; ++i)
-      for (int j = 0; j < 2 * N; ++j) {
-        const Vec3 p = x + Rm * surface_point(s, -0.5 * pi + pi * i / N, -pi + pi * j / N);
-        brute = std::max(brute, std::hypot(p.x(), p.y()) - R);
-      }
+    const double brute = sampled_cylinder_depth(s, x, Rm, R, 600);
     INFO("trial " << trial << " overlap " << c.overlap_m << " brute " << brute);
     CHECK(c.touching);
     CHECK(c.overlap_m >= brute - 1e-12);   // a real point of the particle, at least as deep as any sample
@@ -850,14 +856,7 @@ TEST_CASE("cylinder bound: never rules out a particle that touches the wall, rul
       ++ruled_out;
       INFO("trial " << trial << " overlap " << c.overlap_m);
       CHECK_FALSE(c.touching);
-      double brute = -1e300;
-      const int N = 60;
-      for (int i = 0; i <= N; ++i)
-        for (int j = 0; j < 2 * N; ++j) {
-          const Vec3 p = x + Rm * surface_point(s, -0.5 * pi + pi * i / N, -pi + pi * j / N);
-          brute = std::max(brute, std::hypot(p.x(), p.y()) - R);
-        }
-      CHECK(brute < 0.0);
+      CHECK(sampled_cylinder_depth(s, x, Rm, R, 60) < 0.0);
     } else {
       // Ruled in: then the particle comes within the bound's slack of the wall.
       const double rho = std::hypot(x.x(), x.y());
