@@ -97,6 +97,7 @@ State make_state(std::uint64_t seed) {
   s.pair_history.id_b = {1, 4, 3};
   s.pair_history.xi_m = {vec(), vec(), vec()};
   s.pair_history.warm_start = {vec(), Vec3::Zero(), vec()};
+  s.pair_history.warm_step = {1e-4 * vec(), Vec3::Zero(), Vec3::Zero()};
   s.contact_stats = wearstep::ContactStats{12345, 678, 9012, 34, 5, 1.5e-9};
 
   using wearstep::WallKind;
@@ -200,6 +201,7 @@ void require_same(const State& a, const State& b) {
   CHECK(same(a.particles.shape, b.particles.shape));
   CHECK(same(a.particles.orientation, b.particles.orientation));
   CHECK(same(a.pair_history.warm_start, b.pair_history.warm_start));
+  CHECK(same(a.pair_history.warm_step, b.pair_history.warm_step));
   CHECK(a.contact_stats.evaluated == b.contact_stats.evaluated);
   CHECK(a.contact_stats.failures == b.contact_stats.failures);
   CHECK(same_double(a.contact_stats.worst_residual, b.contact_stats.worst_residual));
@@ -337,7 +339,7 @@ TEST_CASE("content hash sees every trajectory field and ignores provenance", "[c
 
   SECTION("one ulp in one coordinate changes it, as does any other field") {
     const auto ulp = [](double& x) { x = std::nextafter(x, std::numeric_limits<double>::infinity()); };
-    std::vector<State> variants(12, base);
+    std::vector<State> variants(13, base);
     ulp(variants[0].particles.x_m[2].y());
     variants[1].case_text += " ";
     variants[2].clock.rng_state ^= 1;
@@ -350,6 +352,7 @@ TEST_CASE("content hash sees every trajectory field and ignores provenance", "[c
     variants[9].particles.force_N[0].x() = 0.0;                           // -0.0 -> +0.0
     variants[10].wall_history.xi_m[3].z() *= 2.0;
     ulp(variants[11].blade.angle_rad);
+    ulp(variants[12].pair_history.warm_step[0].x());
     std::set<std::string> hashes{h0};
     for (std::size_t k = 0; k < variants.size(); ++k) {
       INFO("variant " << k);
@@ -536,6 +539,25 @@ TEST_CASE("foreign, newer and missing files are refused clearly", "[checkpoint]"
                              " is newer than this program supports (" +
                              std::to_string(wearstep::checkpoint_format_version) + ")"));
     CHECK_THAT(msg, Contains(path));
+  }
+  SECTION("a version 4 file: no warm-start steps, read as zeros") {
+    const std::string path = dir.file("v4.h5");
+    State s = make_state(6);
+    // A version 4 writer had no steps (all-zero optional data are left out of the content hash,
+    // so the file's hash still holds without the dataset).
+    for (Vec3& w : s.pair_history.warm_step) w = Vec3::Zero();
+    wearstep::write_checkpoint(path, s, false);
+    {
+      const H5Id f{H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+      REQUIRE(H5Ldelete(f.id, "/contacts/pair/warm_step", H5P_DEFAULT) >= 0);
+      const H5Id a{H5Aopen(f.id, "format_version", H5P_DEFAULT), H5Aclose};
+      const int v4 = 4;
+      REQUIRE(H5Awrite(a.id, H5T_NATIVE_INT, &v4) >= 0);
+    }
+    const State back = wearstep::read_checkpoint(path);
+    REQUIRE(back.pair_history.warm_step.size() == s.pair_history.size());
+    for (const Vec3& w : back.pair_history.warm_step) CHECK(w == Vec3::Zero());
+    CHECK(same(back.pair_history.warm_start, s.pair_history.warm_start));
   }
   SECTION("a nonexistent path") {
     const std::string path = dir.file("absent.h5");

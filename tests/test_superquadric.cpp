@@ -709,6 +709,102 @@ TEST_CASE("timing of sphere-like and blocky pairs", "[superquadric]") {
   WARN("sphere-sphere overlap and normal: " << ns_sphere << " ns/pair");
 }
 
+TEST_CASE("extrapolated warm starts: a pair turning steadily is found at the start, at the same minimum",
+          "[superquadric]") {
+  // Pairs in contact, A turning about a random axis and sliding, a small step at a time (as in
+  // a DEM time step: 2e-4 rad and 1e-5 of a half-extent); B still. Each step is searched three
+  // ways at the cases' tolerance: from the last warm start (plain), from the last warm start
+  // moved on by its last change (extrapolated_warm_start), and, as the reference, to a far
+  // tighter tolerance. The extrapolated start must need far fewer Newton iterations and be as
+  // accurate: within the tolerance of the reference (a start that is accepted at once is as
+  // far off as the decrement test allows, where the plain start's Newton step lands below it).
+  std::mt19937_64 rng(77);
+  ShapeContactOptions run, tight;
+  run.tolerance = 1e-12;  // the cases' superquadric.tolerance
+  tight.tolerance = 1e-15;
+  tight.max_iterations = 100;
+  for (const double m : {3.0, 4.5}) {
+    long plain_iterations = 0, extrapolated_iterations = 0, searches = 0, at_start = 0;
+    double worst[2] = {0.0, 0.0}, worst_normal[2] = {0.0, 0.0};  // [plain, extrapolated], overlap / L
+    long off[2] = {0, 0};                                         // overlap off the reference by > 1e-9 L
+    for (int pair = 0; pair < 60; ++pair) {
+      const SuperQuadric A{1.0, uniform(rng, 0.7, 1.0), uniform(rng, 0.6, 1.0), m};
+      const SuperQuadric B{0.9, uniform(rng, 0.6, 0.9), uniform(rng, 0.6, 0.9), m};
+      Quat qA = random_quat(rng);
+      const Quat qB = random_quat(rng);
+      const Vec3 u = random_unit(rng);
+      Vec3 xA = (superquadric_support(A, qA.toRotationMatrix().transpose() * (-u)) +
+                 superquadric_support(B, qB.toRotationMatrix().transpose() * u)) *
+                u;
+      // Move in along u until they touch, then to an overlap of 2e-2 along the contact normal
+      // (touching all the way: the turn and slide change it by less).
+      for (int pass = 0; pass < 200; ++pass) {
+        const ShapeContact c = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB, tight);
+        if (!c.touching) {
+          xA -= 0.01 * u;
+          continue;
+        }
+        if (std::abs(c.overlap_m - 2e-2) < 1e-4) break;
+        xA -= (2e-2 - c.overlap_m) * c.normal;
+      }
+      const Quat turn(Eigen::AngleAxisd(2e-4, random_unit(rng)));
+      const Vec3 slide = 1e-5 * u.cross(random_unit(rng)).normalized();
+      Vec3 warm_plain = Vec3::Zero(), warm = Vec3::Zero(), step = Vec3::Zero();
+      for (int k = 0; k < 30; ++k) {
+        qA = (turn * qA).normalized();
+        xA += slide;
+        const ShapeContact cp = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB, run,
+                                                          warm_plain.squaredNorm() > 0.0 ? &warm_plain : nullptr);
+        const Vec3 start = extrapolated_warm_start(warm, step);
+        const ShapeContact ce = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB, run,
+                                                          warm.squaredNorm() > 0.0 ? &start : nullptr);
+        const ShapeContact ct = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB, tight, &ce.warm_start);
+        REQUIRE(cp.touching);
+        REQUIRE(ce.touching);
+        REQUIRE(ct.touching);
+        step = warm_start_step(warm, ce.warm_start);
+        warm = ce.warm_start;
+        warm_plain = cp.warm_start;
+        if (k < 2) continue;  // the extrapolation needs two searches behind it
+        ++searches;
+        plain_iterations += cp.iterations;
+        extrapolated_iterations += ce.iterations;
+        at_start += ce.iterations == 0 ? 1 : 0;
+        const double L = 0.6;  // below every half-extent
+        const ShapeContact* c[2] = {&cp, &ce};
+        for (int v = 0; v < 2; ++v) {
+          const double e = std::abs(c[v]->overlap_m - ct.overlap_m) / L;
+          worst[v] = std::max(worst[v], e);
+          worst_normal[v] = std::max(worst_normal[v], (c[v]->normal - ct.normal).norm());
+          off[v] += e > 1e-9 ? 1 : 0;
+        }
+      }
+    }
+    INFO("m = " << m << ": " << searches << " searches; Newton iterations from the last warm start "
+                << plain_iterations << ", extrapolated " << extrapolated_iterations << " (" << at_start
+                << " stopped at the start); off the reference by over 1e-9 L: plain " << off[0] << ", extrapolated "
+                << off[1] << "; worst overlap difference plain " << worst[0] << " L, extrapolated " << worst[1]
+                << " L; worst normal difference plain " << worst_normal[0] << ", extrapolated " << worst_normal[1]);
+    CHECK(plain_iterations >= searches);  // the plain start needs a Newton step every time
+    CHECK(2 * extrapolated_iterations <= plain_iterations);
+    CHECK(at_start >= 0.5 * static_cast<double>(searches));
+    CHECK(off[1] <= off[0]);
+    // The tolerance bounds the predicted error; the plain start's full Newton step lands below it.
+    CHECK(worst[1] <= 2.0 * run.tolerance);
+    CHECK(worst_normal[1] <= 1e-5);
+  }
+}
+
+TEST_CASE("warm_start_step: zero across frames and without a warm start", "[superquadric]") {
+  const Vec3 a(0.6, 0.8, 0.0), a2(0.6, 0.79, 0.01);
+  CHECK((warm_start_step(a, a2) - (a2 - a)).norm() == 0.0);
+  CHECK(warm_start_step(Vec3::Zero(), a2) == Vec3::Zero());
+  CHECK(warm_start_step(a, Vec3::Zero()) == Vec3::Zero());
+  CHECK(warm_start_step(a, 2.0 * a2) == Vec3::Zero());  // A's frame, then B's (length 2)
+  CHECK((warm_start_step(2.0 * a, 2.0 * a2) - 2.0 * (a2 - a)).norm() < 1e-15);
+  CHECK(extrapolated_warm_start(a2, warm_start_step(a, a2)) == a2 + (a2 - a));
+}
+
 TEST_CASE("sliding in tiny steps gives continuous overlap and normal", "[superquadric]") {
   // A blocky, tilted particle slides across another's top face and down over its rounded end.
   const SuperQuadric B{2.0, 1.5, 0.6, 6.0}, A{0.9, 0.7, 0.5, 5.0};
@@ -1076,7 +1172,7 @@ TEST_CASE("mesh contacts of blocky particles are one per flat face or edge or co
     const Vec3 edge_point(uniform(rng, -0.006, 0.006), 0.002, top);
     // Depth against the edge line by a fine scan of normals across it; place the particle 1e-5 deep.
     Vec3 x = edge_point + 0.0011 * Vec3(0, 1, 1).normalized();
-    Vec3 n_min;
+    Vec3 n_min = Vec3::Zero();
     for (int pass = 0; pass < 3; ++pass) {
       double g_min = 1e300;
       for (int k = 0; k <= 20000; ++k) {

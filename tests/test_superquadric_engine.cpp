@@ -201,6 +201,10 @@ TEST_CASE("super-quadric runs: same bits for any thread count and any split, cou
   CHECK(state_content_hash(t1) == state_content_hash(rest));
   CHECK(t1.particles.orientation == rest.particles.orientation);
   CHECK(t1.pair_history.warm_start == rest.pair_history.warm_start);
+  CHECK(t1.pair_history.warm_step == rest.pair_history.warm_step);
+  // Touching pairs carry the last change of their warm start (the next search starts from it).
+  CHECK(std::count_if(t1.pair_history.warm_step.begin(), t1.pair_history.warm_step.end(),
+                      [](const Vec3& w) { return w != Vec3::Zero(); }) > 0);
   CHECK(t1.contact_stats.evaluated == rest.contact_stats.evaluated);
   // The particles turned during the window, and contact detection was busy and healthy.
   CHECK(t1.particles.orientation != s0.particles.orientation);

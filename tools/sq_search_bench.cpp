@@ -1,15 +1,20 @@
 // Super-quadric pair search benchmark: times superquadric_pair_contact on the pairs of a
 // checkpoint, with the warm starts stored there, as the engine's next step would search them.
 //
-//   build/wearstep_sq_search_bench CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin]
+//   build/wearstep_sq_search_bench CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin] [--plain]
 //
 // The pairs are the checkpoint's pair histories (every pair whose bounding spheres overlapped
 // at the last step), searched once where they are stored (for this build's own warm starts),
 // then moved one time step ahead (x + v dt, turned by omega dt) if their bounding spheres
 // still overlap; pairs the engine would skip on a
 // certified gap are searched too, so this is the narrow phase alone, at the tolerances of the
-// run's case. Prints the mean time per search (best of REPEATS passes: the machine is noisy),
-// the touching fraction and Newton iterations per search.
+// run's case. As in the engine, a pair that touched at both steps starts from its warm start
+// moved on by its last change (extrapolated_warm_start); --plain starts every search from the
+// last warm start alone (the engine before 2026-12-18). Prints the mean time per search (best
+// of REPEATS passes: the machine is noisy), the touching fraction, Newton iterations per
+// search, and how far the touching searches' overlaps lie above a reference searched to a
+// tolerance of 1e-15 (the lower of the answers from both starts: f at any normal bounds the
+// overlap from above).
 //
 // RESULTS.bin compares two builds: if the file does not exist the overlaps and normals are
 // written to it; if it does, they are compared with it (same pairs, same order): bit-identical
@@ -39,8 +44,10 @@ namespace {
 struct Search {
   SuperQuadric A, B;
   Vec3 xA, xB, warm;
+  Vec3 step = Vec3::Zero();  // warm_start_step of the search at the stored positions
   Eigen::Matrix3d RA, RB;
-  bool touched = false;  // a tangential spring: the pair touched at the checkpoint's step
+  bool touched = false;  // the pair touched at the checkpoint's positions
+  Vec3 start() const { return extrapolated_warm_start(warm, step); }
 };
 
 double smallest_half_extent(const Search& s) {
@@ -50,13 +57,26 @@ double smallest_half_extent(const Search& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  bool plain = false;
+  {
+    int kept = 1;
+    for (int i = 1; i < argc; ++i) {
+      if (std::string(argv[i]) == "--plain")
+        plain = true;
+      else
+        argv[kept++] = argv[i];
+    }
+    argc = kept;
+  }
   if (argc < 2 || std::string(argv[1]) == "-h" || std::string(argv[1]) == "--help") {
     std::FILE* out = argc < 2 ? stderr : stdout;
-    std::fprintf(out, "usage: %s CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin]\n", argv[0]);
+    std::fprintf(out, "usage: %s CHECKPOINT.h5 [REPEATS=7] [RESULTS.bin] [--plain]\n", argv[0]);
     std::fprintf(out,
                  "Times the super-quadric pair search alone on the checkpoint's pairs, one time step ahead,\n"
-                 "with this build's own warm starts (best of REPEATS passes; touching and separated apart).\n"
-                 "RESULTS.bin: written if missing, else compared with (another build's answers).\n");
+                 "with this build's own warm starts (best of REPEATS passes; touching and separated apart),\n"
+                 "and measures the touching searches' overlap error against a search to tolerance 1e-15.\n"
+                 "RESULTS.bin: written if missing, else compared with (another build's answers).\n"
+                 "--plain: start from the last warm start alone, not extrapolated by its last change.\n");
     return argc < 2 ? 2 : 0;
   }
   try {
@@ -89,15 +109,20 @@ int main(int argc, char** argv) {
       const std::size_t a = index.at(H.id_a[h]), b = index.at(H.id_b[h]);
       const double r = P.radius_m[a] + P.radius_m[b];
       if (!((P.x_m[a] - P.x_m[b]).squaredNorm() < r * r)) continue;
+      // The stored warm start is where the engine's last search ended, so it is searched from
+      // there; the stored step (the engine's last change of it) carries on to the next step.
       const Vec3 stored = h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero();
+      const Vec3 stored_step = !plain && h < H.warm_step.size() ? H.warm_step[h] : Vec3::Zero();
       const bool touched = H.xi_m[h].squaredNorm() > 0.0;
       const ShapeContact c0 = superquadric_pair_contact(
           particle_shape(P0, a), P0.x_m[a], particle_orientation(P0, a).normalized().toRotationMatrix(),
           particle_shape(P0, b), P0.x_m[b], particle_orientation(P0, b).normalized().toRotationMatrix(), o,
           stored.squaredNorm() > 0.0 ? &stored : nullptr, nullptr, touched);
-      searches.push_back(Search{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b], c0.warm_start,
-                                particle_orientation(P, a).normalized().toRotationMatrix(),
-                                particle_orientation(P, b).normalized().toRotationMatrix(), c0.touching});
+      Search x{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b], c0.warm_start, Vec3::Zero(),
+               particle_orientation(P, a).normalized().toRotationMatrix(),
+               particle_orientation(P, b).normalized().toRotationMatrix(), c0.touching};
+      if (c0.touching && warm_start_step(stored, c0.warm_start) != Vec3::Zero()) x.step = stored_step;  // same frame
+      searches.push_back(x);
     }
     if (searches.empty()) {
       std::fprintf(stderr, "%s: no pair of overlapping bounding spheres in the checkpoint\n", argv[1]);
@@ -110,8 +135,9 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       for (std::size_t i = 0; i < searches.size(); ++i) {
         const Search& x = searches[i];
-        const Vec3* warm = x.warm.squaredNorm() > 0.0 ? &x.warm : nullptr;
-        out[i] = superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, warm, nullptr, x.touched);
+        const Vec3 start = x.start();
+        out[i] = superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o,
+                                           x.warm.squaredNorm() > 0.0 ? &start : nullptr, nullptr, x.touched);
       }
       const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
       best_ns = std::min(best_ns, ns / static_cast<double>(searches.size()));
@@ -129,8 +155,10 @@ int main(int argc, char** argv) {
         const auto t0 = std::chrono::steady_clock::now();
         for (const std::size_t i : subset) {
           const Search& x = searches[i];
-          const Vec3* warm = x.warm.squaredNorm() > 0.0 ? &x.warm : nullptr;
-          sink += superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, warm, nullptr, x.touched).overlap_m;
+          const Vec3 start = x.start();
+          sink += superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o,
+                                            x.warm.squaredNorm() > 0.0 ? &start : nullptr, nullptr, x.touched)
+                      .overlap_m;
         }
         const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
         if (sink == 12345.678) std::printf(" ");  // keeps the loop
@@ -144,10 +172,36 @@ int main(int argc, char** argv) {
       fallbacks += r.used_fallback ? 1 : 0;
     }
     const double n = static_cast<double>(searches.size());
-    std::printf("%zu pair searches: %.1f ns each (best of %d), touching %.3f, %.3f Newton iterations each, "
-                "fallback %.3g%%\n",
-                searches.size(), best_ns, repeats, touching / n, iterations / n, 100.0 * fallbacks / n);
+    std::printf("%zu pair searches (%s warm starts, tolerance %g): %.1f ns each (best of %d), touching %.3f, "
+                "%.3f Newton iterations each, fallback %.3g%%\n",
+                searches.size(), plain ? "plain" : "extrapolated", o.tolerance, best_ns, repeats, touching / n,
+                iterations / n, 100.0 * fallbacks / n);
     std::printf("  touching: %.1f ns each; not touching: %.1f ns each\n", split_ns[1], split_ns[0]);
+    {
+      // Accuracy of the touching answers: their overlap above a reference searched to 1e-15 from
+      // both starts (the lower answer), in units of the pair's smallest half-extent.
+      ShapeContactOptions tight = o;
+      tight.tolerance = 1e-15;
+      tight.max_iterations = std::max(o.max_iterations, 100);
+      std::int64_t bins[5] = {0, 0, 0, 0, 0};
+      double worst = 0.0;
+      for (std::size_t i = 0; i < searches.size(); ++i) {
+        if (!out[i].touching) continue;
+        const Search& x = searches[i];
+        const Vec3 start = x.start();
+        const Vec3* starts[2] = {x.warm.squaredNorm() > 0.0 ? &x.warm : nullptr, x.warm.squaredNorm() > 0.0 ? &start : nullptr};
+        double ref = out[i].overlap_m;
+        for (const Vec3* w : starts)
+          ref = std::min(ref, superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, tight, w, nullptr, true).overlap_m);
+        const double e = (out[i].overlap_m - ref) / smallest_half_extent(x);
+        worst = std::max(worst, e);
+        ++bins[e <= 1e-12 ? 0 : e <= 1e-10 ? 1 : e <= 1e-8 ? 2 : e <= 1e-6 ? 3 : 4];
+      }
+      std::printf("  touching overlaps above the reference (tolerance 1e-15), of the smallest half-extent: <= 1e-12: %lld, "
+                  "<= 1e-10: %lld, <= 1e-8: %lld, <= 1e-6: %lld, more: %lld; worst %.3g\n",
+                  static_cast<long long>(bins[0]), static_cast<long long>(bins[1]), static_cast<long long>(bins[2]),
+                  static_cast<long long>(bins[3]), static_cast<long long>(bins[4]), worst);
+    }
 
     if (argc > 3) {
       const std::string path = argv[3];

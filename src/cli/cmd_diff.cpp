@@ -69,6 +69,7 @@ struct Report {
   double dxi = 0;
   double dwarm = 0;  // super-quadric pairs: largest warm-start difference
   double dgap = 0;   // super-quadric pairs: largest certified-gap difference (m)
+  double dstep = 0;  // super-quadric pairs: largest warm-start step difference
   bool same_triangles = false;
   double tally_max = 0, tally_mean = 0, tally_corr = NAN, tally_max_a = 0;
   double volume_a = 0, volume_b = 0, hausdorff = NAN, max_vertex_move = NAN;
@@ -136,6 +137,9 @@ Report compare(const State& a, const State& b) {
         const auto& ga = a.pair_history.gap_m;
         const auto& gb = b.pair_history.gap_m;
         r.dgap = std::max(r.dgap, std::abs((i < ga.size() ? ga[i] : 0.0) - (j < gb.size() ? gb[j] : 0.0)));
+        const auto& sa = a.pair_history.warm_step;
+        const auto& sb = b.pair_history.warm_step;
+        r.dstep = std::max(r.dstep, ((i < sa.size() ? sa[i] : Vec3::Zero()) - (j < sb.size() ? sb[j] : Vec3::Zero())).norm());
       }
       ++i;
       ++j;
@@ -218,7 +222,7 @@ int cmd_diff(const std::vector<std::string>& args) {
     if (r.step_a != r.step_b || r.progress_a != r.progress_b || a.clock.time_s != b.clock.time_s) groups.push_back("run");
     if (!r.same_particles || (exact ? (r.dx > 0 || r.dv > 0 || r.dw > 0 || r.dq > 0) : (r.dx > tol || r.dv > tol || r.dw > tol || r.dq > tol)))
       groups.push_back("particles");
-    if (r.pairs_a != r.pairs_b || r.pairs_common != r.pairs_a || r.walls_a != r.walls_b || (exact ? r.dxi > 0 || r.dwarm > 0 || r.dgap > 0 : r.dxi > tol))
+    if (r.pairs_a != r.pairs_b || r.pairs_common != r.pairs_a || r.walls_a != r.walls_b || (exact ? r.dxi > 0 || r.dwarm > 0 || r.dgap > 0 || r.dstep > 0 : r.dxi > tol))
       groups.push_back("contacts");
     if (!r.same_triangles || (exact ? r.tally_max > 0 : r.tally_max > tol)) groups.push_back("tally");
     if (!r.same_triangles || !(exact ? r.max_vertex_move == 0.0 : r.max_vertex_move <= tol)) groups.push_back("blade");
@@ -243,7 +247,7 @@ int cmd_diff(const std::vector<std::string>& args) {
         << ", \"max_domega_rad_s\": " << num(r.dw) << ", \"max_dorientation_rad\": " << num(r.dq) << "},\n";
       o << "  \"contacts\": {\"pairs\": [" << r.pairs_a << ", " << r.pairs_b << "], \"pairs_in_both\": " << r.pairs_common
         << ", \"walls\": [" << r.walls_a << ", " << r.walls_b << "], \"max_dxi_m\": " << num(r.dxi) << ", \"max_dwarm_start\": " << num(r.dwarm)
-        << ", \"max_dgap_m\": " << num(r.dgap) << "},\n";
+        << ", \"max_dgap_m\": " << num(r.dgap) << ", \"max_dwarm_step\": " << num(r.dstep) << "},\n";
       o << "  \"tally\": {\"same_triangles\": " << (r.same_triangles ? "true" : "false") << ", \"max_abs_diff_J\": "
         << num(r.tally_max) << ", \"mean_abs_diff_J\": " << num(r.tally_mean) << ", \"correlation\": " << num(r.tally_corr)
         << "},\n";

@@ -180,6 +180,7 @@ void walk_trajectory(S& s, V& v) {
   v.vecs("/contacts/pair/warm_start", pair.warm_start, "pairs");
   v.optional_array("/contacts/pair/gap_m", pair.gap_m, "pairs", 3);
   v.optional_array("/contacts/pair/image", pair.image, "pairs", 4);
+  v.optional_vecs("/contacts/pair/warm_step", pair.warm_step, "pairs", 5);
 
   auto& wall = s.wall_history;
   v.group("/contacts/wall");
@@ -316,6 +317,10 @@ class SizeChecker {
   void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
     if (!v.empty()) see(path, v.size(), tag);
   }
+  template <class E>
+  void optional_vecs(const char* path, const std::vector<E>& v, const char* tag, int) {
+    if (!v.empty()) see(path, v.size(), tag);
+  }
   template <class M>
   void matrix(const char* path, const M& m, const char* tag) {
     see(path, static_cast<std::size_t>(m.rows()), tag);
@@ -449,6 +454,10 @@ class ContentHasher {
   template <class T>
   void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
     if (std::any_of(v.begin(), v.end(), [](const T& x) { return x != T{}; })) array(path, v, tag);
+  }
+  template <class E>
+  void optional_vecs(const char* path, const std::vector<E>& v, const char* tag, int) {
+    if (std::any_of(v.begin(), v.end(), [](const E& x) { return x != E::Zero(); })) vecs(path, v, tag);
   }
   template <class E>
   void vecs(const char* path, const std::vector<E>& v, const char*) {
@@ -643,6 +652,15 @@ class Writer {
     }
     const std::vector<T> zeros(rows_[tag], T{});
     write_array(io_, file_, path, zeros.data(), zeros.size(), 0);
+  }
+  template <class E>
+  void optional_vecs(const char* path, const std::vector<E>& v, const char* tag, int) {
+    if (!v.empty()) {
+      vecs(path, v, tag);
+      return;
+    }
+    const std::vector<E> zeros(rows_[tag], E::Zero());
+    vecs(path, zeros, tag);
   }
   template <class E>
   void vecs(const char* path, const std::vector<E>& v, const char* tag) {
@@ -848,6 +866,15 @@ class Reader {
     }
     const RowCounts::Entry* e = counts_.find(tag);
     out.assign(e ? static_cast<std::size_t>(e->rows) : 0, T{});
+  }
+  template <class E>
+  void optional_vecs(const char* path, std::vector<E>& out, const char* tag, int since) {
+    if (version_ >= since) {
+      vecs(path, out, tag);
+      return;
+    }
+    const RowCounts::Entry* e = counts_.find(tag);
+    out.assign(e ? static_cast<std::size_t>(e->rows) : 0, E::Zero());
   }
   template <class E>
   void vecs(const char* path, std::vector<E>& out, const char* tag) {

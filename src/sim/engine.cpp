@@ -73,6 +73,7 @@ Engine::Engine(const Scene& scene, State& state) : scene_(scene), s_(state), n_(
     }
     pair_xi_[k] = H.xi_m[h];
     if (sq_ && h < H.warm_start.size()) pair_warm_[k] = H.warm_start[h];
+    if (sq_ && h < H.warm_step.size()) pair_warm_step_[k] = H.warm_step[h];
     if (sq_ && h < H.gap_m.size()) pair_gap_[k] = H.gap_m[h];
     // Super-quadric rows may be near pairs kept only for their warm start (no spring).
     pair_active_[k] = !sq_ || H.xi_m[h].squaredNorm() > 0.0 ? 1 : 0;
@@ -104,17 +105,20 @@ void Engine::rebuild_neighbours() {
   std::vector<Vec3>& old_xi = spare_xi_;
   std::vector<std::uint8_t>& old_active = spare_active_;
   std::vector<Vec3>& old_warm = spare_warm_;
+  std::vector<Vec3>& old_warm_step = spare_warm_step_;
   std::vector<double>& old_gap = spare_gap_;
   std::swap(old, pairs_);
   std::swap(old_xi, pair_xi_);
   std::swap(old_active, pair_active_);
   std::swap(old_warm, pair_warm_);
+  std::swap(old_warm_step, pair_warm_step_);
   std::swap(old_gap, pair_gap_);
   build_pair_list(s_.particles.x_m, s_.particles.radius_m, scene_.skin_m, pairs_, scene_.half_bowl);
   const std::size_t m = pairs_.size();
   pair_xi_.assign(m, Vec3::Zero());
   // Warm starts and certified gaps: super-quadrics only (spheres keep them empty).
   pair_warm_.assign(sq_ ? m : 0, Vec3::Zero());
+  pair_warm_step_.assign(sq_ ? m : 0, Vec3::Zero());
   pair_gap_.assign(sq_ ? m : 0, 0.0);
   pair_active_.assign(m, 0);
   std::size_t o = 0;
@@ -131,6 +135,7 @@ void Engine::rebuild_neighbours() {
       pair_xi_[k] = old_xi[o];
       if (sq_) {
         pair_warm_[k] = old_warm[o];
+        pair_warm_step_[k] = old_warm_step[o];
         pair_gap_[k] = old_gap[o];
       }
       pair_active_[k] = old_active[o];
@@ -593,6 +598,7 @@ void Engine::store_histories() const {
     H.id_b.push_back(pairs_.j[k]);
     H.xi_m.push_back(pair_xi_[k]);
     H.warm_start.push_back(warm);
+    H.warm_step.push_back(sq_ ? pair_warm_step_[k] : Vec3::Zero());
     H.gap_m.push_back(sq_ ? pair_gap_[k] : 0.0);
     H.image.push_back(pairs_.image[k]);
   }

@@ -55,6 +55,7 @@ void Engine::compute_pair_forces_sq() {
         if (pair_active_[k]) deactivate_pair(k);
         if (pair_gap_[k] != 0.0) pair_gap_[k] = 0.0;  // (written only when set: most pairs stay apart)
         if (pair_warm_[k].squaredNorm() != 0.0) pair_warm_[k].setZero();
+        if (pair_warm_step_[k].squaredNorm() != 0.0) pair_warm_step_[k].setZero();
         continue;
       }
       // Certified gap: a separation g proven along some direction n shrinks by at most the
@@ -71,10 +72,15 @@ void Engine::compute_pair_forces_sq() {
           continue;
         }
       }
-      const Vec3* warm = pair_warm_[k].squaredNorm() > 0.0 ? &pair_warm_[k] : nullptr;
-      const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_[b], opts, warm, &cc,
-                                                       pair_active_[k] != 0);
+      // A pair that touched at the last two steps starts where its normal is heading
+      // (extrapolated_warm_start); the step is zero otherwise.
+      const Vec3 last = pair_warm_[k];
+      const Vec3 start = extrapolated_warm_start(last, pair_warm_step_[k]);
+      const bool active = pair_active_[k] != 0;
+      const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_[b], opts,
+                                                       last.squaredNorm() > 0.0 ? &start : nullptr, &cc, active);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
+      pair_warm_step_[k] = c.touching && active ? warm_start_step(last, c.warm_start) : Vec3::Zero();
       if (!c.touching) {
         // f < 0 at the reported direction proves a gap of -f (less a margin for rounding).
         pair_gap_[k] = std::max(0.0, -c.overlap_m * (1.0 - 1e-9) - 1e-12 * r_sum);

@@ -88,6 +88,18 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
                                        const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
                                        ContactCounters* counters = nullptr, bool touched_last_step = false);
 
+// Warm starts over two steps. A touching pair's normal turns smoothly from step to step, so the
+// last warm start moved on by its last change (linear extrapolation, in the frame of the body it
+// is kept in) starts the search within about the square of the change of the minimum: Newton
+// then mostly stops at the start (case 3: 92% of touching searches, against 5% from the last
+// warm start alone; docs/performance.md). The result is the same minimum to the tolerance.
+// warm_start_step: the change from the warm start `before` to the next step's `after`; zero if
+// either is zero or they are kept in different frames (the length-2 mark of B's frame).
+Vec3 warm_start_step(const Vec3& before, const Vec3& after);
+// The start of the next search: warm + step (the search normalises it; the frame mark is kept,
+// since a step is far shorter than the warm start).
+inline Vec3 extrapolated_warm_start(const Vec3& warm, const Vec3& step) { return warm + step; }
+
 // Half-space wall {p : (p - plane_point) . n < 0}, n its outward unit normal (towards the
 // particle). Closed form: the deepest point is the support point in -n; overlap is its depth
 // below the plane, the normal is n, the point is midway between the deepest point and the plane.

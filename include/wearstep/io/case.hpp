@@ -44,7 +44,7 @@ struct ParticleSpec {
 
 // Super-quadric contact detection (contact/superquadric_contact.hpp).
 struct SuperquadricSpec {
-  double tolerance = 1e-10;            // Newton decrement relative to the smallest half-extent
+  double tolerance = 1e-12;            // Newton decrement relative to the smallest half-extent
   std::int64_t max_iterations = 40;
   std::int64_t fallback_max_iterations = 120;
   double max_failure_rate = 1e-3;      // failures / evaluated above which a step stops

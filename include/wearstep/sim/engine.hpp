@@ -168,10 +168,11 @@ class Engine {
   };
   std::vector<ForceSum> sum_;
   std::vector<Vec3> pair_warm_;          // super-quadric pairs: warm start (ShapeContact::warm_start)
+  std::vector<Vec3> pair_warm_step_;     // super-quadric pairs: its change over the last step (warm_start_step)
   std::vector<double> pair_gap_;         // super-quadric pairs: certified separation left (m)
   // The previous list during a rebuild (kept to reuse its storage).
   PairList spare_pairs_;
-  std::vector<Vec3> spare_xi_, spare_warm_;
+  std::vector<Vec3> spare_xi_, spare_warm_, spare_warm_step_;
   std::vector<double> spare_gap_;
   std::vector<std::uint8_t> spare_active_;
   // Super-quadric particles: shapes, orientations and body-frame angular velocities in flight.

@@ -54,6 +54,10 @@ struct PairHistory {
   // of the next contact search (zero for spheres). Part of the state: a restart must search
   // from the same start to land on the same bits.
   std::vector<Vec3> warm_start;
+  // Super-quadric pairs that touched at the last two steps: the change of warm_start over the
+  // last step (warm_start_step, contact/superquadric_contact.hpp), from which the next search
+  // starts further on; zero otherwise. Part of the state for the same reason as warm_start.
+  std::vector<Vec3> warm_step;
   // Super-quadric pairs: a certified lower bound of their separation (m; 0 when touching or
   // unknown). The search is skipped while the pair's motion since the bound was proven cannot
   // have closed it; part of the state for the same reason as warm_start.
