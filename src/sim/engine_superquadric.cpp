@@ -80,7 +80,10 @@ void Engine::compute_pair_forces_sq() {
       const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_[b], opts,
                                                        last.squaredNorm() > 0.0 ? &start : nullptr, &cc, active);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
-      pair_warm_step_[k] = c.touching && active ? warm_start_step(last, c.warm_start) : Vec3::Zero();
+      if (c.touching && active)
+        pair_warm_step_[k] = warm_start_step(last, c.warm_start);
+      else if (pair_warm_step_[k].squaredNorm() != 0.0)
+        pair_warm_step_[k].setZero();  // (written only when set, as above)
       if (!c.touching) {
         // f < 0 at the reported direction proves a gap of -f (less a margin for rounding).
         pair_gap_[k] = std::max(0.0, -c.overlap_m * (1.0 - 1e-9) - 1e-12 * r_sum);

@@ -90,9 +90,10 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
 
 // Warm starts over two steps. A touching pair's normal turns smoothly from step to step, so the
 // last warm start moved on by its last change (linear extrapolation, in the frame of the body it
-// is kept in) starts the search within about the square of the change of the minimum: Newton
-// then mostly stops at the start (case 3: 92% of touching searches, against 5% from the last
-// warm start alone; docs/performance.md). The result is the same minimum to the tolerance.
+// is kept in) starts the search within about the square of the change of the minimum, and Newton
+// often stops at the start (case 3: the touching searches' iterations fall by a quarter at
+// tolerance 1e-12 and by half at 1e-10; docs/performance.md). The result is the same minimum to
+// the tolerance.
 // warm_start_step: the change from the warm start `before` to the next step's `after`; zero if
 // either is zero or they are kept in different frames (the length-2 mark of B's frame).
 Vec3 warm_start_step(const Vec3& before, const Vec3& after);
