@@ -91,6 +91,8 @@ PLANS = {
         "reference": {"time.window_revolutions": "0.1"},
         "seeds": [1],
         "runs": [
+            # The cases' tolerance before 2026-12-18 (the reference now has 1e-12).
+            ("sq tolerance", "1e-10", {"superquadric.tolerance": "1e-10"}, None),
             ("sq tolerance", "1e-6", {"superquadric.tolerance": "1e-6"}, None),
             ("sq tolerance", "1e-3", {"superquadric.tolerance": "1e-3"}, None),
             # The same case with spheres of the same diameters (equivalent-volume diameters of
@@ -211,8 +213,12 @@ def cmd_run(args):
         base = base_path(d, edge, init_sets)
         if not os.path.exists(base):
             log("init %s (edge %g mm%s)" % (base, edge * 1e3, "".join(", " + x for x in init_sets)))
-            # The plan's own init settings (how its shared start is made), then the run's.
-            all_sets = list(plan.get("base_init", ())) + list(init_sets)
+            # The plan's own init settings (how its shared start is made), then the run's, which
+            # replace the plan's for the same key (init refuses a key set twice).
+            merged = {}
+            for x in list(plan.get("base_init", ())) + list(init_sets):
+                merged[x.split("=", 1)[0]] = x
+            all_sets = list(merged.values())
             wearstep("init", plan["case"], "-o", base, "--set", "blade.edge_length_m=%g" % edge,
                      *[a for x in all_sets for a in ("--set", x)],
                      "--threads", args.threads, "--quiet", "--force")
