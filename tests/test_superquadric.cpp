@@ -795,7 +795,7 @@ TEST_CASE("extrapolated warm starts: a pair turning steadily is found at the sta
   }
 }
 
-TEST_CASE("warm_start_step: zero across frames and without a warm start", "[superquadric]") {
+TEST_CASE("warm_start_step and same_warm_start_frame: zero across frames and without a warm start", "[superquadric]") {
   const Vec3 a(0.6, 0.8, 0.0), a2(0.6, 0.79, 0.01);
   CHECK((warm_start_step(a, a2) - (a2 - a)).norm() == 0.0);
   CHECK(warm_start_step(Vec3::Zero(), a2) == Vec3::Zero());
@@ -803,6 +803,10 @@ TEST_CASE("warm_start_step: zero across frames and without a warm start", "[supe
   CHECK(warm_start_step(a, 2.0 * a2) == Vec3::Zero());  // A's frame, then B's (length 2)
   CHECK((warm_start_step(2.0 * a, 2.0 * a2) - 2.0 * (a2 - a)).norm() < 1e-15);
   CHECK(extrapolated_warm_start(a2, warm_start_step(a, a2)) == a2 + (a2 - a));
+  CHECK(same_warm_start_frame(a, a2));
+  CHECK(same_warm_start_frame(2.0 * a, 2.0 * a2));
+  CHECK(!same_warm_start_frame(a, 2.0 * a2));
+  CHECK(!same_warm_start_frame(Vec3::Zero(), a2));
 }
 
 TEST_CASE("sliding in tiny steps gives continuous overlap and normal", "[superquadric]") {

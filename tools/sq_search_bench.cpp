@@ -44,11 +44,19 @@ namespace {
 struct Search {
   SuperQuadric A, B;
   Vec3 xA, xB, warm;
-  Vec3 step = Vec3::Zero();  // warm_start_step of the search at the stored positions
+  Vec3 step = Vec3::Zero();  // the stored warm-start step (zero with --plain, or if warm changed frame)
   Eigen::Matrix3d RA, RB;
   bool touched = false;  // the pair touched at the checkpoint's positions
   Vec3 start() const { return extrapolated_warm_start(warm, step); }
 };
+
+// The search as the engine does it (from the extrapolated start), or with other options and,
+// if given, another start.
+ShapeContact search(const Search& x, const ShapeContactOptions& o, const Vec3* other_start = nullptr) {
+  const Vec3 start = x.start();
+  const Vec3* from = other_start ? other_start : (x.warm.squaredNorm() > 0.0 ? &start : nullptr);
+  return superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, from, nullptr, x.touched);
+}
 
 double smallest_half_extent(const Search& s) {
   return std::min({s.A.a_m, s.A.b_m, s.A.c_m, s.B.a_m, s.B.b_m, s.B.c_m});
@@ -121,7 +129,7 @@ int main(int argc, char** argv) {
       Search x{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b], c0.warm_start, Vec3::Zero(),
                particle_orientation(P, a).normalized().toRotationMatrix(),
                particle_orientation(P, b).normalized().toRotationMatrix(), c0.touching};
-      if (c0.touching && warm_start_step(stored, c0.warm_start) != Vec3::Zero()) x.step = stored_step;  // same frame
+      if (c0.touching && same_warm_start_frame(stored, c0.warm_start)) x.step = stored_step;
       searches.push_back(x);
     }
     if (searches.empty()) {
@@ -134,10 +142,7 @@ int main(int argc, char** argv) {
     for (int rep = 0; rep < repeats; ++rep) {
       const auto t0 = std::chrono::steady_clock::now();
       for (std::size_t i = 0; i < searches.size(); ++i) {
-        const Search& x = searches[i];
-        const Vec3 start = x.start();
-        out[i] = superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o,
-                                           x.warm.squaredNorm() > 0.0 ? &start : nullptr, nullptr, x.touched);
+        out[i] = search(searches[i], o);
       }
       const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
       best_ns = std::min(best_ns, ns / static_cast<double>(searches.size()));
@@ -154,11 +159,7 @@ int main(int argc, char** argv) {
         double sink = 0.0;
         const auto t0 = std::chrono::steady_clock::now();
         for (const std::size_t i : subset) {
-          const Search& x = searches[i];
-          const Vec3 start = x.start();
-          sink += superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o,
-                                            x.warm.squaredNorm() > 0.0 ? &start : nullptr, nullptr, x.touched)
-                      .overlap_m;
+          sink += search(searches[i], o).overlap_m;
         }
         const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
         if (sink == 12345.678) std::printf(" ");  // keeps the loop
@@ -188,11 +189,8 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < searches.size(); ++i) {
         if (!out[i].touching) continue;
         const Search& x = searches[i];
-        const Vec3 start = x.start();
-        const Vec3* starts[2] = {x.warm.squaredNorm() > 0.0 ? &x.warm : nullptr, x.warm.squaredNorm() > 0.0 ? &start : nullptr};
-        double ref = out[i].overlap_m;
-        for (const Vec3* w : starts)
-          ref = std::min(ref, superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, tight, w, nullptr, true).overlap_m);
+        double ref = std::min(out[i].overlap_m, search(x, tight).overlap_m);
+        if (x.warm.squaredNorm() > 0.0) ref = std::min(ref, search(x, tight, &x.warm).overlap_m);
         const double e = (out[i].overlap_m - ref) / smallest_half_extent(x);
         worst = std::max(worst, e);
         ++bins[e <= 1e-12 ? 0 : e <= 1e-10 ? 1 : e <= 1e-8 ? 2 : e <= 1e-6 ? 3 : 4];

@@ -890,9 +890,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
 }
 
 Vec3 warm_start_step(const Vec3& before, const Vec3& after) {
-  const double b2 = before.squaredNorm(), a2 = after.squaredNorm();
-  if (!(b2 > 0.0) || !(a2 > 0.0) || (b2 > 2.0) != (a2 > 2.0)) return Vec3::Zero();
-  return after - before;
+  return same_warm_start_frame(before, after) ? Vec3(after - before) : Vec3::Zero();
 }
 
 ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x, const Quat& q, const Vec3& plane_point,

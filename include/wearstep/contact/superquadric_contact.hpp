@@ -97,6 +97,10 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
 // warm_start_step: the change from the warm start `before` to the next step's `after`; zero if
 // either is zero or they are kept in different frames (the length-2 mark of B's frame).
 Vec3 warm_start_step(const Vec3& before, const Vec3& after);
+// True when two non-zero warm starts are kept in the same body's frame (both A's or both B's).
+inline bool same_warm_start_frame(const Vec3& a, const Vec3& b) {
+  return a.squaredNorm() > 0.0 && b.squaredNorm() > 0.0 && (a.squaredNorm() > 2.0) == (b.squaredNorm() > 2.0);
+}
 // The start of the next search: warm + step (the search normalises it; the frame mark is kept,
 // since a step is far shorter than the warm start).
 inline Vec3 extrapolated_warm_start(const Vec3& warm, const Vec3& step) { return warm + step; }
