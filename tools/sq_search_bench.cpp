@@ -46,7 +46,6 @@ struct Search {
   Vec3 xA, xB, warm;
   Vec3 step = Vec3::Zero();  // the stored warm-start step (zero with --plain, or if warm changed frame)
   Eigen::Matrix3d RA, RB;
-  bool touched = false;  // the pair touched at the checkpoint's positions
   Vec3 start() const { return extrapolated_warm_start(warm, step); }
 };
 
@@ -55,7 +54,7 @@ struct Search {
 ShapeContact search(const Search& x, const ShapeContactOptions& o, const Vec3* other_start = nullptr) {
   const Vec3 start = x.start();
   const Vec3* from = other_start ? other_start : (x.warm.squaredNorm() > 0.0 ? &start : nullptr);
-  return superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, from, nullptr, x.touched);
+  return superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, from);
 }
 
 double smallest_half_extent(const Search& s) {
@@ -121,14 +120,13 @@ int main(int argc, char** argv) {
       // there; the stored step (the engine's last change of it) carries on to the next step.
       const Vec3 stored = h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero();
       const Vec3 stored_step = !plain && h < H.warm_step.size() ? H.warm_step[h] : Vec3::Zero();
-      const bool touched = H.xi_m[h].squaredNorm() > 0.0;
       const ShapeContact c0 = superquadric_pair_contact(
           particle_shape(P0, a), P0.x_m[a], particle_orientation(P0, a).normalized().toRotationMatrix(),
           particle_shape(P0, b), P0.x_m[b], particle_orientation(P0, b).normalized().toRotationMatrix(), o,
-          stored.squaredNorm() > 0.0 ? &stored : nullptr, nullptr, touched);
+          stored.squaredNorm() > 0.0 ? &stored : nullptr);
       Search x{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b], c0.warm_start, Vec3::Zero(),
                particle_orientation(P, a).normalized().toRotationMatrix(),
-               particle_orientation(P, b).normalized().toRotationMatrix(), c0.touching};
+               particle_orientation(P, b).normalized().toRotationMatrix()};
       if (c0.touching && same_warm_start_frame(stored, c0.warm_start)) x.step = stored_step;
       searches.push_back(x);
     }

@@ -854,7 +854,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
 
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, const Mat3& RA, const SuperQuadric& B,
                                        const Vec3& xB, const Mat3& RB, const ShapeContactOptions& o,
-                                       const Vec3* warm_start, ContactCounters* counters, bool touched_last_step) {
+                                       const Vec3* warm_start, ContactCounters* counters) {
   ShapeContact c;
   const Vec3 d = xA - xB;  // work relative to B's centre: positions far from the origin lose no digits
   const double r_sum = box_radius(A) + box_radius(B);
@@ -870,17 +870,16 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
     if (counters) count_contact(*counters, c);
     return c;
   }
-  // The box test only pays for pairs that are likely apart: one that touched last step is
-  // settled faster by Newton from its warm start.
-  if (!(warm_start && touched_last_step) &&
-      boxes_separated(Vec3(A.a_m, A.b_m, A.c_m), RA, Vec3(B.a_m, B.b_m, B.c_m), RB, -d))
-    return c;
+  // The box test only pays for pairs without a warm start: one with a warm start was searched
+  // last step, is close, and is settled faster by Newton from its warm start (see the header).
+  const bool warm = warm_start && warm_start->allFinite() && warm_start->squaredNorm() > 0.0;
+  if (!warm && boxes_separated(Vec3(A.a_m, A.b_m, A.c_m), RA, Vec3(B.a_m, B.b_m, B.c_m), RB, -d)) return c;
   const Body bA{&A, d, RA};
   const Body bB{&B, Vec3::Zero(), RB};
   const double L = std::min(min_half_extent(A), min_half_extent(B));
   Vec3 n0 = Vec3::UnitZ();
   const double dn = d.norm();
-  if (warm_start && warm_start->allFinite() && warm_start->squaredNorm() > 0.0)
+  if (warm)
     n0 = ((warm_start->squaredNorm() > 2.0 ? RB : RA) * *warm_start).normalized();  // length 2: B's frame
   else if (dn > 0.0)
     n0 = cold_start(bA, bB, d / dn);

@@ -78,7 +78,7 @@ void Engine::compute_pair_forces_sq() {
       const Vec3 start = extrapolated_warm_start(last, pair_warm_step_[k]);
       const bool active = pair_active_[k] != 0;
       const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_[b], opts,
-                                                       last.squaredNorm() > 0.0 ? &start : nullptr, &cc, active);
+                                                       last.squaredNorm() > 0.0 ? &start : nullptr, &cc);
       pair_warm_[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (c.touching && active)
         pair_warm_step_[k] = warm_start_step(last, c.warm_start);

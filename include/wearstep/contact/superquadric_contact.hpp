@@ -80,13 +80,15 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
                                        const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
                                        ContactCounters* counters = nullptr);
 // The same with the orientations as rotation matrices (body to world, orthonormal), for callers
-// that keep them per particle. touched_last_step (with a warm start): the pair touched at the
-// previous step, so the oriented-box rejection is skipped (it would cost more than it saves);
-// the contact found is the same, only a separation is then proven by Newton instead of the boxes.
+// that keep them per particle.
+// With a warm start the oriented-box rejection is skipped. A pair with a warm start was searched
+// last step, so it is close, and the boxes almost never separate it: on case 3 they rejected 44
+// of the about 43,000 warm-started pairs per step that had not touched. The contact found is the
+// same; a separation is then proven by Newton instead of the boxes.
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, const Eigen::Matrix3d& RA,
                                        const SuperQuadric& B, const Vec3& xB_m, const Eigen::Matrix3d& RB,
                                        const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
-                                       ContactCounters* counters = nullptr, bool touched_last_step = false);
+                                       ContactCounters* counters = nullptr);
 
 // Warm starts over two steps. A touching pair's normal turns smoothly from step to step, so the
 // last warm start moved on by its last change (linear extrapolation, in the frame of the body it
