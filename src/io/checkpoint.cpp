@@ -37,6 +37,18 @@ constexpr hsize_t chunk_target_elements = hsize_t{1} << 17;  // 1 MiB of float64
 // Random-looking mantissas barely compress past level 1, so higher levels only cost time.
 constexpr unsigned deflate_level = 1;
 
+// Optional arrays (added in a later format) hold numbers or 3-vectors; their "absent" value is
+// zero either way.
+template <class T>
+constexpr bool is_vec = requires { T::RowsAtCompileTime; };
+template <class T>
+T zero_of() {
+  if constexpr (is_vec<T>)
+    return T::Zero();
+  else
+    return T{};
+}
+
 // ---------------------------------------------------------------------------------------------
 // Handles and error reporting
 
@@ -180,7 +192,7 @@ void walk_trajectory(S& s, V& v) {
   v.vecs("/contacts/pair/warm_start", pair.warm_start, "pairs");
   v.optional_array("/contacts/pair/gap_m", pair.gap_m, "pairs", 3);
   v.optional_array("/contacts/pair/image", pair.image, "pairs", 4);
-  v.optional_vecs("/contacts/pair/warm_step", pair.warm_step, "pairs", 5);
+  v.optional_array("/contacts/pair/warm_step", pair.warm_step, "pairs", 5);
 
   auto& wall = s.wall_history;
   v.group("/contacts/wall");
@@ -317,10 +329,6 @@ class SizeChecker {
   void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
     if (!v.empty()) see(path, v.size(), tag);
   }
-  template <class E>
-  void optional_vecs(const char* path, const std::vector<E>& v, const char* tag, int) {
-    if (!v.empty()) see(path, v.size(), tag);
-  }
   template <class M>
   void matrix(const char* path, const M& m, const char* tag) {
     see(path, static_cast<std::size_t>(m.rows()), tag);
@@ -453,11 +461,11 @@ class ContentHasher {
   // An all-zero (or absent) optional array is no information: the state of an older file.
   template <class T>
   void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
-    if (std::any_of(v.begin(), v.end(), [](const T& x) { return x != T{}; })) array(path, v, tag);
-  }
-  template <class E>
-  void optional_vecs(const char* path, const std::vector<E>& v, const char* tag, int) {
-    if (std::any_of(v.begin(), v.end(), [](const E& x) { return x != E::Zero(); })) vecs(path, v, tag);
+    if (!std::any_of(v.begin(), v.end(), [](const T& x) { return x != zero_of<T>(); })) return;
+    if constexpr (is_vec<T>)
+      vecs(path, v, tag);
+    else
+      array(path, v, tag);
   }
   template <class E>
   void vecs(const char* path, const std::vector<E>& v, const char*) {
@@ -646,21 +654,12 @@ class Writer {
   // Written in full (zeros when the state leaves it empty), so a file always has it.
   template <class T>
   void optional_array(const char* path, const std::vector<T>& v, const char* tag, int) {
-    if (!v.empty()) {
-      array(path, v, tag);
-      return;
-    }
-    const std::vector<T> zeros(rows_[tag], T{});
-    write_array(io_, file_, path, zeros.data(), zeros.size(), 0);
-  }
-  template <class E>
-  void optional_vecs(const char* path, const std::vector<E>& v, const char* tag, int) {
-    if (!v.empty()) {
-      vecs(path, v, tag);
-      return;
-    }
-    const std::vector<E> zeros(rows_[tag], E::Zero());
-    vecs(path, zeros, tag);
+    const std::vector<T> zeros(v.empty() ? rows_[tag] : 0, zero_of<T>());
+    const std::vector<T>& out = v.empty() ? zeros : v;
+    if constexpr (is_vec<T>)
+      vecs(path, out, tag);
+    else
+      array(path, out, tag);
   }
   template <class E>
   void vecs(const char* path, const std::vector<E>& v, const char* tag) {
@@ -861,20 +860,14 @@ class Reader {
   template <class T>
   void optional_array(const char* path, std::vector<T>& out, const char* tag, int since) {
     if (version_ >= since) {
-      array(path, out, tag);
+      if constexpr (is_vec<T>)
+        vecs(path, out, tag);
+      else
+        array(path, out, tag);
       return;
     }
     const RowCounts::Entry* e = counts_.find(tag);
-    out.assign(e ? static_cast<std::size_t>(e->rows) : 0, T{});
-  }
-  template <class E>
-  void optional_vecs(const char* path, std::vector<E>& out, const char* tag, int since) {
-    if (version_ >= since) {
-      vecs(path, out, tag);
-      return;
-    }
-    const RowCounts::Entry* e = counts_.find(tag);
-    out.assign(e ? static_cast<std::size_t>(e->rows) : 0, E::Zero());
+    out.assign(e ? static_cast<std::size_t>(e->rows) : 0, zero_of<T>());
   }
   template <class E>
   void vecs(const char* path, std::vector<E>& out, const char* tag) {
