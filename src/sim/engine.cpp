@@ -164,21 +164,51 @@ void Engine::rebuild_neighbours() {
 void Engine::plan_sphere_ranges() {
   const std::size_t m = pairs_.size();
   if (m >= (std::size_t{1} << 31) - 1) throw Error("too many particle pairs in the neighbour list (over 2^31)");
-  // One range per thread, cut where the work (the list pairs, plus a few pairs' worth per
-  // particle for the walls) is shared evenly. The cuts only decide who computes what: every
-  // contribution and every sum is the same for any cuts.
+  // One range per thread, cut where the work is shared evenly. The cuts only decide who
+  // computes what: every contribution and every sum is the same for any cuts. The work model:
+  // the list pairs, plus a few pairs' worth per particle for the walls.
   const auto n_ranges = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
   constexpr std::int64_t per_particle = 2;
-  const auto work = [&](std::size_t p) { return std::int64_t{pairs_.first[p]} + per_particle * static_cast<std::int64_t>(p); };
-  const std::int64_t total = work(n_);
+  const auto work = [&](std::size_t p) {
+    return static_cast<double>(std::int64_t{pairs_.first[p]} + per_particle * static_cast<std::int64_t>(p));
+  };
+  // The model misses what varies along the particle order (touching pairs cost more than
+  // pairs apart, the blade sits at the bottom of the bed, a core may be slower): weigh each of
+  // the last cut's ranges by the walk time it took per unit of modelled work since then. The
+  // bed moves little between rebuilds, so the last ranges' rates fit the next ones.
+  std::swap(prev_range_start_, range_start_);
+  const bool timed = prev_range_start_.size() == n_ranges + 1 && range_clock_.size() == n_ranges &&
+                     std::all_of(range_clock_.begin(), range_clock_.end(), [](const RangeClock& c) { return c.walk_s > 0.0; });
+  if (!timed) prev_range_start_ = {0, n_};  // one range at rate 1: the model alone
+  const std::size_t n_prev = prev_range_start_.size() - 1;
+  range_rate_.assign(n_prev, 1.0);
+  for (std::size_t r = 0; timed && r < n_prev; ++r)
+    if (range_work_[r] > 0.0) range_rate_[r] = range_clock_[r].walk_s / range_work_[r];
+  // Weighted work of the particles below p (p non-decreasing over the calls).
+  std::size_t r_prev = 0;
+  double below = 0.0;  // weighted work of the previous ranges before r_prev
+  const auto cost = [&](std::size_t p) {
+    while (r_prev + 1 < n_prev && p >= prev_range_start_[r_prev + 1]) {
+      below += range_rate_[r_prev] * (work(prev_range_start_[r_prev + 1]) - work(prev_range_start_[r_prev]));
+      ++r_prev;
+    }
+    return below + range_rate_[r_prev] * (work(p) - work(prev_range_start_[r_prev]));
+  };
+  const double total = cost(n_);
+  r_prev = 0;
+  below = 0.0;
   range_start_.assign(n_ranges + 1, n_);
   range_start_[0] = 0;
   std::size_t p = 0;
   for (std::size_t r = 1; r < n_ranges; ++r) {
-    const std::int64_t target = total * static_cast<std::int64_t>(r) / static_cast<std::int64_t>(n_ranges);
-    while (p < n_ && work(p) < target) ++p;
+    const double target = total * static_cast<double>(r) / static_cast<double>(n_ranges);
+    while (p < n_ && cost(p) < target) ++p;
     range_start_[r] = p;
   }
+  range_work_.resize(n_ranges);
+  for (std::size_t r = 0; r < n_ranges; ++r) range_work_[r] = work(range_start_[r + 1]) - work(range_start_[r]);
+  range_clock_.assign(n_ranges, RangeClock{});
+  range_hits_.resize(n_ranges);
   crossing_.clear();
   cross_first_.assign(n_ranges + 1, 0);
   std::size_t r_i = 0;  // range of pairs_.i[k] (non-decreasing in k)
@@ -192,6 +222,29 @@ void Engine::plan_sphere_ranges() {
   }
   for (std::size_t r = 0; r < n_ranges; ++r) cross_first_[r + 1] += cross_first_[r];
   cross_parts_.resize(crossing_.size());
+}
+
+inline void Engine::sphere_accelerations(std::size_t p, const Vec3& f, const Vec3& t, Vec3& a, Vec3& alpha) const {
+  // One division per body quantity, not one per component (divisions are the slowest
+  // arithmetic of the kick and drift).
+  const auto& P = s_.particles;
+  a = f * (1.0 / P.mass_kg[p]);
+  alpha = t * (1.0 / P.inertia_kg_m2[p].x());
+}
+
+inline Vec3 Engine::sphere_drift(std::size_t p, const Vec3& a, const Vec3& alpha, const Vec3& v, const Vec3& w,
+                                 const Vec3& x, double radius_m, double& max_disp2) {
+  // (The half-step velocities live in the packed record until the walk's kick writes the
+  // state's velocities from them.)
+  const auto& P = s_.particles;
+  const double dt = scene_.dt_s, half = 0.5 * dt;
+  const Vec3 v_half = v + half * a;
+  const Vec3 w_half = w + half * alpha;
+  const Vec3 x_new = x + dt * v_half;
+  kin_[p] = Kinematics{x_new, radius_m, v_half + half * a, w_half + half * alpha, v_half, w_half};
+  sum_[p] = ForceSum{P.mass_kg[p] * scene_.gravity_m_s2, Vec3::Zero()};
+  max_disp2 = std::max(max_disp2, (x_new - x_at_build_[p]).squaredNorm());
+  return x_new;
 }
 
 double Engine::compute_forces(double angle_rad) {
@@ -218,7 +271,7 @@ inline bool Engine::evaluate_pair(std::size_t k, std::size_t a, PairEval& ev) {
     return false;
   }
   const double dist = std::sqrt(dist2);
-  const Vec3 n = d / dist;  // from b towards a
+  const Vec3 n = d * (1.0 / dist);  // from b towards a (one division, not three)
   const double overlap = r_sum - dist;
   ev.overlap_m = overlap;
   // The sphere's contact point sits in the middle of the overlap.
@@ -302,13 +355,14 @@ double Engine::compute_forces_impl(double angle_rad) {
   std::int64_t touching = 0, wall_count = 0, blade_count = 0;
   int too_many_blade_contacts = 0;
   double max_overlap = counters_.max_overlap_particle_m, max_wall_overlap = counters_.max_overlap_wall_m;
+  double max_disp2 = 0.0;  // of the next step's drift (full bowl)
   // Each particle's force is gravity, then its pair parts in increasing partner index, then
   // floor, cylinder and blade: a fixed order whatever the thread count or the ranges. sum_[q]
   // starts at gravity (the drift) and takes the parts of the pairs (p, q), p < q, as they are
   // evaluated: first those from earlier ranges, then those of q's range in walk order, both in
   // increasing p. (The b side takes -F, and f + (-F) is f - F exactly.)
 #pragma omp parallel reduction(+ : touching, wall_count, blade_count) \
-    reduction(max : too_many_blade_contacts, max_overlap, max_wall_overlap, max_speed2)
+    reduction(max : too_many_blade_contacts, max_overlap, max_wall_overlap, max_speed2, max_disp2)
   {
     // Pairs across ranges first, both parts kept.
 #pragma omp for schedule(static)
@@ -331,6 +385,7 @@ double Engine::compute_forces_impl(double angle_rad) {
     for (int r = omp_get_thread_num(); r < n_ranges; r += omp_get_num_threads()) {
       const std::size_t p_begin = range_start_[static_cast<std::size_t>(r)];
       const std::size_t p_end = range_start_[static_cast<std::size_t>(r) + 1];
+      const double walk_start_s = omp_get_wtime();  // (for the next cut only)
       // The second particles' parts of the pairs from earlier ranges, in list order (for each
       // particle, increasing first particle).
       for (std::size_t c = 0; c < n_cross; ++c) {
@@ -342,6 +397,8 @@ double Engine::compute_forces_impl(double angle_rad) {
         sum_[q].torque_N_m += cp.on_b.torque_N_m;
       }
       std::size_t c = cross_first_[static_cast<std::size_t>(r)];  // this range's next pair across
+      std::vector<std::int32_t>& hits = range_hits_[static_cast<std::size_t>(r)];
+      hits.clear();
       for (std::size_t p = p_begin; p < p_end; ++p) {
         // A partner's data is usually first needed here (partners above p have not been
         // visited): ask for the partners of a particle a few places ahead now, so the loads
@@ -377,14 +434,25 @@ double Engine::compute_forces_impl(double angle_rad) {
           }
         }
         sphere_wall_forces(p, pose, old, nxt, f, t, wt);
+        if (slot_count_[nxt][p] != 0) hits.push_back(static_cast<std::int32_t>(p));
         // The second half kick: nothing later in this walk reads p's velocity or force (pairs
-        // read the packed kinematics of the drift).
+        // read the packed kinematics of the drift), nor p's packed record.
+        const Kinematics& kin = kin_[p];
+        Vec3 a, alpha;
+        sphere_accelerations(p, f, t, a, alpha);
+        const Vec3 v = kin.v_m_s + half * a;
+        const Vec3 w = kin.omega_rad_s + half * alpha;
+        P.x_m[p] = kin.x_m;
         P.force_N[p] = f;
         P.torque_N_m[p] = t;
-        P.v_m_s[p] = kin_[p].v_m_s + half * f / P.mass_kg[p];
-        P.omega_rad_s[p] = kin_[p].omega_rad_s + half * t / P.inertia_kg_m2[p].x();
-        max_speed2 = std::max(max_speed2, P.v_m_s[p].squaredNorm());
+        P.v_m_s[p] = v;
+        P.omega_rad_s[p] = w;
+        max_speed2 = std::max(max_speed2, v.squaredNorm());
+        // Full bowl: the next step's half kick and drift, now, while p's lines are at hand (the
+        // half bowl's seam crossing needs the whole drift first).
+        if constexpr (!Seam) sphere_drift(p, a, alpha, v, w, kin.x_m, kin.radius_m, max_disp2);
       }
+      range_clock_[static_cast<std::size_t>(r)].walk_s += omp_get_wtime() - walk_start_s;
     }
     wall_count += wt.wall;
     blade_count += wt.blade;
@@ -394,6 +462,10 @@ double Engine::compute_forces_impl(double angle_rad) {
   counters_.pair_contacts += touching;
   counters_.max_overlap_particle_m = max_overlap;
   finish_particle_forces(nxt, too_many_blade_contacts != 0, max_wall_overlap, wall_count, blade_count);
+  if constexpr (!Seam) {
+    drifted_ = true;
+    drifted_max_disp2_ = max_disp2;
+  }
   return max_speed2;
 }
 
@@ -523,7 +595,7 @@ void Engine::reduce_blade_tally() {
     T.contact_steps[tri] += 1;
     T.contacts_started[tri] += h.started ? 1 : 0;
   };
-  for (std::size_t p = 0; p < n_; ++p) {
+  const auto add_particle = [&](std::size_t p) {
     const int cnt = slot_count_[cur_][p];
     for (int c = 0; c < cnt; ++c) {
       const BladeHit& h = hits_[p * max_blade_contacts_per_particle + c];
@@ -533,6 +605,14 @@ void Engine::reduce_blade_tally() {
       torque += h.torque_z_N_m;
       counters_.max_overlap_blade_m = std::max(counters_.max_overlap_blade_m, h.overlap_m);
     }
+  };
+  if (sq_) {
+    for (std::size_t p = 0; p < n_; ++p) add_particle(p);
+  } else {
+    // Spheres: the walk listed the particles touching the blade, range by range, each list in
+    // walk order: the ranges in order give increasing particle order, as the scan above.
+    for (const auto& hits : range_hits_)
+      for (const std::int32_t p : hits) add_particle(static_cast<std::size_t>(p));
   }
   // Half bowl: the mirror half turns the blade with the same torque.
   blade_torque_N_m_ = scene_.half_bowl ? 2.0 * torque : torque;
@@ -544,24 +624,27 @@ void Engine::step(double blade_angle_after_rad) {
     return;
   }
   auto& P = s_.particles;
-  const double dt = scene_.dt_s, half = 0.5 * dt;
   double max_disp2 = 0.0;
   const bool seam = scene_.half_bowl;
   int crossed = 0;
-  // Half kick, drift, and the predicted end-of-step velocities for the dashpots (second order).
+  if (drifted_) {
+    // The last walk already drifted every particle into its packed record (full bowl only).
+    max_disp2 = drifted_max_disp2_;
+    drifted_ = false;
+    if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) {
+      // The list is built from the state's positions: give it the drifted ones now (the walk
+      // writes the same values again).
+#pragma omp parallel for schedule(static)
+      for (std::size_t p = 0; p < n_; ++p) P.x_m[p] = kin_[p].x_m;
+    }
+  } else {
 #pragma omp parallel for schedule(static) reduction(max : max_disp2, crossed)
-  for (std::size_t p = 0; p < n_; ++p) {
-    // (The half-step velocities live in the packed record until the walk's kick writes the
-    // state's velocities from them.)
-    const Vec3 a = P.force_N[p] / P.mass_kg[p];
-    const Vec3 alpha = P.torque_N_m[p] / P.inertia_kg_m2[p].x();
-    const Vec3 v_half = P.v_m_s[p] + half * a;
-    const Vec3 w_half = P.omega_rad_s[p] + half * alpha;
-    P.x_m[p] += dt * v_half;
-    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_half + half * a, w_half + half * alpha, v_half, w_half};
-    sum_[p] = ForceSum{P.mass_kg[p] * scene_.gravity_m_s2, Vec3::Zero()};
-    max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
-    if (seam && P.x_m[p].y() < 0.0) crossed = 1;
+    for (std::size_t p = 0; p < n_; ++p) {
+      Vec3 a, alpha;
+      sphere_accelerations(p, P.force_N[p], P.torque_N_m[p], a, alpha);
+      P.x_m[p] = sphere_drift(p, a, alpha, P.v_m_s[p], P.omega_rad_s[p], P.x_m[p], P.radius_m[p], max_disp2);
+      if (seam && P.x_m[p].y() < 0.0) crossed = 1;
+    }
   }
   if (crossed) wrap_across_seam();
   s_.blade.angle_rad = blade_angle_after_rad;

@@ -36,7 +36,9 @@ class Engine {
   Engine(const Scene& scene, State& state);
 
   // Advances one time step; the blade moves to `blade_angle_after_rad` during it. Blade contact
-  // tallies go to state.tally, blade torque of this step to last_blade_torque_N_m().
+  // tallies go to state.tally, blade torque of this step to last_blade_torque_N_m(). Between
+  // steps the state holds the end-of-step values and may be read, but not changed: the engine
+  // may have started the next step from them.
   void step(double blade_angle_after_rad);
 
   // Writes the contact histories back into state.pair_history / state.wall_history.
@@ -50,7 +52,8 @@ class Engine {
   // Spheres, after a rebuild: the particle ranges and the pairs across them.
   void plan_sphere_ranges();
   // Spheres: every force of the step (pairs, floor, cylinder, blade) and the second half kick;
-  // returns the largest squared speed after it.
+  // returns the largest squared speed after it. Full bowl: also the next step's half kick and
+  // drift of each particle once its kick is done (drifted_).
   double compute_forces(double angle_rad);
   template <bool Seam>
   double compute_forces_impl(double angle_rad);
@@ -60,6 +63,18 @@ class Engine {
     int too_many_blade_contacts = 0;
     double max_wall_overlap_m = 0.0;
   };
+  // Spheres: linear and angular acceleration of particle p under force f and torque t.
+  inline void sphere_accelerations(std::size_t p, const Vec3& f, const Vec3& t, Vec3& a, Vec3& alpha) const;
+  // Spheres: the first half kick and drift of particle p from its end-of-step accelerations,
+  // velocities and position: writes p's packed record and force sum (gravity), raises
+  // max_disp2 to p's squared displacement since the list was built; returns the new position.
+  [[gnu::always_inline]] inline Vec3 sphere_drift(std::size_t p, const Vec3& a, const Vec3& alpha, const Vec3& v,
+                                                  const Vec3& w, const Vec3& x, double radius_m, double& max_disp2);
+  // Spheres, full bowl: the last walk drifted every particle into kin_ and sum_ for the next
+  // step (the state keeps the end-of-step positions meanwhile), with this largest squared
+  // displacement since the list was built. The state must not be changed between steps.
+  bool drifted_ = false;
+  double drifted_max_disp2_ = 0.0;
   // Spheres: prefetches the data of the pairs particle p evaluates (its partners' kinematics).
   inline void prefetch_partners(std::size_t p) const;
   static constexpr std::size_t prefetch_ahead = 4;
@@ -161,6 +176,18 @@ class Engine {
     bool touching = false, b_gets = false;
   };
   std::vector<CrossParts> cross_parts_;
+  // Spheres: each range's walk time since the last cut, and the modelled work it had at that
+  // cut; the next cut weighs the old ranges' work by these rates (plan_sphere_ranges). Times
+  // move the cuts only, never a result.
+  struct alignas(64) RangeClock {
+    double walk_s = 0.0;
+  };
+  std::vector<RangeClock> range_clock_;
+  std::vector<double> range_work_, range_rate_;
+  std::vector<std::size_t> prev_range_start_;
+  // Spheres: the particles touching the blade in this step, per range in walk order (the
+  // tally reads only these).
+  std::vector<std::vector<std::int32_t>> range_hits_;
   // Spheres: each particle's force and torque so far in the step: gravity (set by the drift),
   // then the parts of its pairs with lower partners (one cache line each).
   struct alignas(64) ForceSum {
