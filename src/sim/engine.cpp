@@ -209,6 +209,7 @@ void Engine::plan_sphere_ranges() {
   for (std::size_t r = 0; r < n_ranges; ++r) range_work_[r] = work(range_start_[r + 1]) - work(range_start_[r]);
   range_clock_.assign(n_ranges, RangeClock{});
   range_hits_.resize(n_ranges);
+  for (auto& hits : range_hits_) hits.reserve(n_);  // (once: the walk then never allocates)
   crossing_.clear();
   cross_first_.assign(n_ranges + 1, 0);
   std::size_t r_i = 0;  // range of pairs_.i[k] (non-decreasing in k)
