@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -359,6 +360,42 @@ TEST_CASE("support Hessian matches finite differences of the support point", "[s
       CHECK((fd - H.col(j)).norm() < 1e-6 * std::max(1.0, H.norm()));
     }
   }
+}
+
+TEST_CASE("the two-body support query gives each body's single query bit for bit", "[superquadric]") {
+  // The pair search evaluates both sides with superquadric_support_curvature_2; the other callers
+  // use the single query. Results must not depend on which was called: exact equality.
+  std::mt19937_64 rng(11);
+  auto same = [](double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  auto same3 = [&](const Vec3& x, const Vec3& y) { return same(x[0], y[0]) && same(x[1], y[1]) && same(x[2], y[2]); };
+  int checked = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    SuperQuadric s[2];
+    Vec3 d[2];
+    for (int b = 0; b < 2; ++b) {
+      const int kind = static_cast<int>(rng() % 4);
+      s[b] = SuperQuadric{uniform(rng, 0.3, 2), uniform(rng, 0.3, 2), uniform(rng, 0.3, 2), uniform(rng, 2.5, 8)};
+      if (kind == 1) s[b].m = 2.0;  // ellipsoid path
+      d[b] = uniform(rng, 0.1, 3) * random_unit(rng);
+      if (kind == 2) d[b][static_cast<int>(rng() % 3)] = 0.0;         // a zero component
+      if (kind == 3) d[b] = Vec3::Unit(static_cast<int>(rng() % 3));  // along an axis
+      if (trial == 7 && b == 1) d[b].setZero();                       // no direction
+    }
+    SupportQuery q[2];
+    superquadric_support_curvature_2(s[0], d[0], s[1], d[1], q[0], q[1]);
+    for (int b = 0; b < 2; ++b) {
+      Vec3 p;
+      SupportCurvature k;
+      const double h = superquadric_support_curvature(s[b], d[b], p, k);
+      CHECK(same(h, q[b].h_m));
+      CHECK(same3(p, q[b].point_m));
+      CHECK(same(k.coef, q[b].curvature.coef));
+      CHECK(same3(k.diag, q[b].curvature.diag));
+      CHECK(same3(k.sigma, q[b].curvature.sigma));
+      ++checked;
+    }
+  }
+  CHECK(checked == 4000);
 }
 
 TEST_CASE("m = 2 spheres reproduce the sphere contact (overlap normal point force)", "[superquadric]") {

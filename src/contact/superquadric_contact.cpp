@@ -63,7 +63,21 @@ double side_support(const Body& b, const Vec3& u, Vec3& p, Side& side) {
 
 void evaluate(const Body& A, const Body& B, const Vec3& n, Eval& e) {
   e.n = n;
-  e.f = side_support(A, -n, e.pA, e.sA) + side_support(B, n, e.pB, e.sB);
+  if (!A.shape || !B.shape) {
+    e.f = side_support(A, -n, e.pA, e.sA) + side_support(B, n, e.pB, e.sB);
+    return;
+  }
+  // Both bodies' queries at once (the same arithmetic as side_support on each, overlapped).
+  const Vec3 uA = -n;
+  e.sA.d = A.R.transpose() * uA;
+  e.sB.d = B.R.transpose() * n;
+  SupportQuery qA, qB;
+  superquadric_support_curvature_2(*A.shape, e.sA.d, *B.shape, e.sB.d, qA, qB);
+  e.sA.k = qA.curvature;
+  e.sB.k = qB.curvature;
+  e.pA = A.x + A.R * qA.point_m;
+  e.pB = B.x + B.R * qB.point_m;
+  e.f = (qA.h_m + uA.dot(A.x)) + (qB.h_m + n.dot(B.x));
 }
 
 // A body's tangent vectors t1, t2 in its frame, and its part of the Hessian of f on them:

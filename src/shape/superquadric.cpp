@@ -18,49 +18,96 @@ struct SupportCore {
   double q = 2.0;
 };
 
-SupportCore support_core(const SuperQuadric& s, const Vec3& d) {
-  SupportCore c;
-  const Vec3 w = half_extents(s).cwiseProduct(d);
-  const Vec3 aw = w.cwiseAbs();
-  const double wmax = aw.maxCoeff();
-  if (!(wmax > 0.0)) return c;
-  if (s.m == 2.0) {
-    // Ellipsoid: q = 2, no powers needed.
-    c.h = w.norm();
-    c.sigma = w / c.h;
-    c.omega = aw / c.h;
-    return c;
-  }
-  // With r_i = |w_i| / wmax, e_i = r_i^(q-1) and the sum S = sum r_i^q = sum e_i r_i (>= 1: the
-  // largest term is exactly 1): h = wmax S^(1/q), and (|w_i|/h)^(q-1) = e_i S^(-1/m) since
-  // (q-1)/q = 1/m. Powers as exp2(x log2 r), within a few ulp of pow at two thirds of its cost;
-  // two divisions for the exponents and two for the scales, none per component.
-  const double inv_m = 1.0 / s.m, qm1 = 1.0 / (s.m - 1.0), q = 1.0 + qm1;
-  c.q = q;
-  const double inv_wmax = 1.0 / wmax;
-  Vec3 e;
-  double sum = 0.0;
-  for (int i = 0; i < 3; ++i) {
-    if (aw[i] == wmax) {
-      e[i] = 1.0;
-      sum += 1.0;
-    } else if (aw[i] > 0.0) {
-      const double r = aw[i] * inv_wmax;
-      e[i] = std::exp2(qm1 * std::log2(r));
-      sum += e[i] * r;
-    } else {
-      e[i] = 0.0;
+// The support queries of N bodies at once, stage by stage: each stage's libm calls are
+// independent across the bodies, so the processor overlaps the N chains of dependent calls
+// (log2, exp2, then log2 and exp2 of the sum) instead of running them one after the other.
+// Every body gets exactly the arithmetic of a query on its own (N = 1).
+template <int N>
+void support_cores(const SuperQuadric* const s[N], const Vec3* const d[N], SupportCore c[N]) {
+  Vec3 w[N], aw[N], r[N], e[N];
+  double wmax[N], inv_m[N], qm1[N], sum[N], lsum[N];
+  bool general[N];  // m > 2 and d != 0: the powers below
+  for (int b = 0; b < N; ++b) {
+    c[b] = SupportCore{};
+    w[b] = half_extents(*s[b]).cwiseProduct(*d[b]);
+    aw[b] = w[b].cwiseAbs();
+    wmax[b] = aw[b].maxCoeff();
+    general[b] = false;
+    if (!(wmax[b] > 0.0)) continue;
+    if (s[b]->m == 2.0) {
+      // Ellipsoid: q = 2, no powers needed.
+      c[b].h = w[b].norm();
+      c[b].sigma = w[b] / c[b].h;
+      c[b].omega = aw[b] / c[b].h;
+      continue;
+    }
+    // With r_i = |w_i| / wmax, e_i = r_i^(q-1) and the sum S = sum r_i^q = sum e_i r_i (>= 1:
+    // the largest term is exactly 1): h = wmax S^(1/q), and (|w_i|/h)^(q-1) = e_i S^(-1/m) since
+    // (q-1)/q = 1/m. Powers as exp2(x log2 r), within a few ulp of pow at two thirds of its
+    // cost; two divisions for the exponents and two for the scales, none per component.
+    general[b] = true;
+    inv_m[b] = 1.0 / s[b]->m;
+    qm1[b] = 1.0 / (s[b]->m - 1.0);
+    c[b].q = 1.0 + qm1[b];
+    const double inv_wmax = 1.0 / wmax[b];
+    for (int i = 0; i < 3; ++i) {
+      r[b][i] = aw[b][i] * inv_wmax;
+      // (e holds log2 r until the next stage)
+      e[b][i] = (aw[b][i] != wmax[b] && aw[b][i] > 0.0) ? std::log2(r[b][i]) : 0.0;
     }
   }
-  const double k = std::exp2(-inv_m * std::log2(sum));  // S^(-1/m)
-  c.h = wmax * (k * sum);                                // wmax S^(1/q)
-  const double inv_h = 1.0 / c.h;
-  for (int i = 0; i < 3; ++i) {
-    c.omega[i] = aw[i] * inv_h;
-    const double mag = e[i] * k;
-    c.sigma[i] = w[i] < 0.0 ? -mag : mag;
+  for (int b = 0; b < N; ++b) {
+    if (!general[b]) continue;
+    sum[b] = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      if (aw[b][i] == wmax[b]) {
+        e[b][i] = 1.0;
+        sum[b] += 1.0;
+      } else if (aw[b][i] > 0.0) {
+        e[b][i] = std::exp2(qm1[b] * e[b][i]);
+        sum[b] += e[b][i] * r[b][i];
+      } else {
+        e[b][i] = 0.0;
+      }
+    }
   }
-  return c;
+  for (int b = 0; b < N; ++b)
+    if (general[b]) lsum[b] = std::log2(sum[b]);
+  for (int b = 0; b < N; ++b) {
+    if (!general[b]) continue;
+    const double k = std::exp2(-inv_m[b] * lsum[b]);  // S^(-1/m)
+    c[b].h = wmax[b] * (k * sum[b]);                  // wmax S^(1/q)
+    const double inv_h = 1.0 / c[b].h;
+    for (int i = 0; i < 3; ++i) {
+      c[b].omega[i] = aw[b][i] * inv_h;
+      const double mag = e[b][i] * k;
+      c[b].sigma[i] = w[b][i] < 0.0 ? -mag : mag;
+    }
+  }
+}
+
+SupportCore support_core(const SuperQuadric& s, const Vec3& d) {
+  const SuperQuadric* sp[1] = {&s};
+  const Vec3* dp[1] = {&d};
+  SupportCore c[1];
+  support_cores<1>(sp, dp, c);
+  return c[0];
+}
+
+// The curvature factors of a support query (superquadric_support_curvature).
+void curvature_of(const SupportCore& c, SupportCurvature& k, double floor) {
+  // Hessian in w: ((q-1)/h) [diag((|w_i|/h)^(q-2)) - sigma sigma^T]; then D_a . D_a for d.
+  for (int i = 0; i < 3; ++i) {
+    const double om = c.omega[i];
+    if (c.q == 2.0)
+      k.diag[i] = 1.0;
+    else if (om >= floor)
+      k.diag[i] = std::abs(c.sigma[i]) / om;
+    else
+      k.diag[i] = std::pow(floor, c.q - 2.0);
+  }
+  k.sigma = c.sigma;
+  k.coef = (c.q - 1.0) / c.h;
 }
 
 }  // namespace
@@ -153,19 +200,27 @@ double superquadric_support_curvature(const SuperQuadric& s, const Vec3& d, Vec3
     k = SupportCurvature{};
     return 0.0;
   }
-  // Hessian in w: ((q-1)/h) [diag((|w_i|/h)^(q-2)) - sigma sigma^T]; then D_a . D_a for d.
-  for (int i = 0; i < 3; ++i) {
-    const double om = c.omega[i];
-    if (c.q == 2.0)
-      k.diag[i] = 1.0;
-    else if (om >= floor)
-      k.diag[i] = std::abs(c.sigma[i]) / om;
-    else
-      k.diag[i] = std::pow(floor, c.q - 2.0);
-  }
-  k.sigma = c.sigma;
-  k.coef = (c.q - 1.0) / c.h;
+  curvature_of(c, k, floor);
   return c.h;
+}
+
+void superquadric_support_curvature_2(const SuperQuadric& sA, const Vec3& dA, const SuperQuadric& sB,
+                                      const Vec3& dB, SupportQuery& qA, SupportQuery& qB, double floor) {
+  const SuperQuadric* sp[2] = {&sA, &sB};
+  const Vec3* dp[2] = {&dA, &dB};
+  SupportCore c[2];
+  support_cores<2>(sp, dp, c);
+  SupportQuery* out[2] = {&qA, &qB};
+  for (int b = 0; b < 2; ++b) {
+    out[b]->point_m = half_extents(*sp[b]).cwiseProduct(c[b].sigma);
+    if (!(c[b].h > 0.0)) {
+      out[b]->curvature = SupportCurvature{};
+      out[b]->h_m = 0.0;
+      continue;
+    }
+    curvature_of(c[b], out[b]->curvature, floor);
+    out[b]->h_m = c[b].h;
+  }
 }
 
 double superquadric_support_hessian(const SuperQuadric& s, const Vec3& d, Vec3& point, Eigen::Matrix3d& H,

@@ -84,4 +84,16 @@ struct SupportCurvature {
 double superquadric_support_curvature(const SuperQuadric& s, const Vec3& d_local, Vec3& point_local_m,
                                       SupportCurvature& curvature, double floor = 1e-12);
 
+// The same query for two bodies at once (e.g. both sides of a pair's f = h_A + h_B): each
+// result is bit for bit what superquadric_support_curvature gives on its own, but the two chains
+// of dependent libm calls overlap, which is faster than two calls one after the other.
+struct SupportQuery {
+  double h_m = 0.0;
+  Vec3 point_m = Vec3::Zero();
+  SupportCurvature curvature;
+};
+void superquadric_support_curvature_2(const SuperQuadric& sA, const Vec3& dA_local, const SuperQuadric& sB,
+                                      const Vec3& dB_local, SupportQuery& qA, SupportQuery& qB,
+                                      double floor = 1e-12);
+
 }  // namespace wearstep
