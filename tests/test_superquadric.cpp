@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -968,6 +969,120 @@ TEST_CASE("cylinder inner wall contact matches surface sampling", "[superquadric
     // Not touching when moved away from the wall.
     CHECK_FALSE(superquadric_cylinder_inner_contact(s, x - (c.overlap_m + 1e-3) * u, q, R).touching);
   }
+}
+
+// Minimum of f over [lo, hi] by a dense scan, then golden-section search between the best
+// sample's neighbours: no derivatives and nothing shared with the contact code's searches.
+template <class F>
+double dense_scan_minimum(F&& f, double lo, double hi, int n) {
+  double best = std::numeric_limits<double>::infinity(), xb = lo;
+  const double st = (hi - lo) / n;
+  for (int k = 0; k <= n; ++k) {
+    const double v = f(lo + k * st);
+    if (v < best) {
+      best = v;
+      xb = lo + k * st;
+    }
+  }
+  double a = std::max(lo, xb - st), b = std::min(hi, xb + st);
+  for (int it = 0; it < 120; ++it) {
+    const double m1 = a + 0.381966 * (b - a), m2 = a + 0.618034 * (b - a);
+    if (f(m1) < f(m2))
+      b = m2;
+    else
+      a = m1;
+  }
+  return std::min(best, f(0.5 * (a + b)));
+}
+
+TEST_CASE("cylinder depth equals the particle's largest radius from a dense azimuth scan", "[superquadric]") {
+  // Bowl and particles in the proportions of case 3 (radius 67.5 against half-extents of
+  // 0.3-0.8): the depth is max over phi of u(phi) . x + h(R^T u(phi)), less the radius.
+  std::mt19937_64 rng(37);
+  const double R = 67.5;
+  double short_by = 0.0, deeper_by = 0.0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const SuperQuadric s{uniform(rng, 0.5, 0.8), uniform(rng, 0.3, 0.8), uniform(rng, 0.3, 0.8), uniform(rng, 2.5, 6)};
+    const Quat q = random_quat(rng);
+    const Mat3 Rm = q.toRotationMatrix();
+    const double phi = uniform(rng, -pi, pi);
+    const Vec3 u(std::cos(phi), std::sin(phi), 0);
+    const Vec3 x = (R - superquadric_support(s, Rm.transpose() * u) + uniform(rng, 0.0, 0.05)) * u + Vec3(0, 0, 1);
+    const ShapeContact c = superquadric_cylinder_inner_contact(s, x, q, R);
+    const double rho = std::hypot(x.x(), x.y()), half = std::asin(superquadric_bounding_radius_m(s) / rho);
+    const double phi_x = std::atan2(x.y(), x.x());
+    const double ref = -dense_scan_minimum(
+                           [&](double p) {
+                             const Vec3 w(std::cos(p), std::sin(p), 0);
+                             return -(w.dot(x) + superquadric_support(s, Rm.transpose() * w));
+                           },
+                           phi_x - half, phi_x + half, 4000) -
+                       R;
+    short_by = std::max(short_by, ref - c.overlap_m);
+    deeper_by = std::max(deeper_by, c.overlap_m - ref);
+  }
+  // Both within rounding of the radius (1e-16 * 67.5 = 7e-15): the search finds the maximum, and
+  // its depth is a real point's (at most what the scan's maximum allows).
+  CHECK(short_by < 1e-13);
+  CHECK(deeper_by < 2e-13);
+}
+
+TEST_CASE("triangle edge contacts sit at the root of the edge function's derivative", "[superquadric]") {
+  // Where the contact is with an edge, its normal n(theta) = cos theta N + sin theta u minimises
+  // f(theta) = n . (p0 - s(theta)) (s the particle's support point in -n): f'(theta) = 0. The
+  // reference root is found by bisection on f' (exact to rounding, where a search on f alone
+  // can only place theta to about the square root of rounding: f is that flat at its minimum).
+  std::mt19937_64 rng(41);
+  const Vec3 va(-0.5, -0.3, 0), vb(0.6, -0.2, 0), vc(0.0, 0.7, 0);
+  int edges = 0, beyond_1e9 = 0;
+  double worst_angle = 0.0, worst_f = 0.0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const SuperQuadric s{uniform(rng, 0.5, 0.8), uniform(rng, 0.3, 0.8), uniform(rng, 0.3, 0.8), uniform(rng, 2.5, 6)};
+    const Quat q = random_quat(rng);
+    const Vec3 x(uniform(rng, -0.5, 0.5), uniform(rng, -0.5, 0.5), uniform(rng, 0.0, 0.8));
+    TriangleFeature feature;
+    const ShapeContact c = superquadric_triangle_contact(s, x, q, va, vb, vc, ShapeContactOptions{}, &feature);
+    const int k = static_cast<int>(feature) - static_cast<int>(TriangleFeature::edge_ab);
+    if (!c.touching || k < 0 || k > 2) continue;
+    const Vec3 v[3] = {va - x, vb - x, vc - x};
+    const Vec3 p0 = v[k], e = v[(k + 1) % 3] - p0;
+    const Vec3 N = (v[1] - v[0]).cross(v[2] - v[0]).normalized();
+    Vec3 u = e.cross(N).normalized();
+    if (u.dot(v[(k + 2) % 3] - p0) > 0.0) u = -u;
+    const Mat3 Rm = q.toRotationMatrix();
+    auto f_at = [&](double th, double& f1) {
+      const Vec3 n = std::cos(th) * N + std::sin(th) * u, dn = std::cos(th) * u - std::sin(th) * N;
+      Vec3 sl;
+      superquadric_support_point(s, Rm.transpose() * (-n), sl);
+      f1 = dn.dot(p0 - Rm * sl);
+      return n.dot(p0 - Rm * sl);
+    };
+    const double th = std::atan2(c.normal.dot(u), c.normal.dot(N));
+    double lo = th - 1e-4, hi = th + 1e-4, f1lo, f1hi;
+    f_at(lo, f1lo);
+    f_at(hi, f1hi);
+    REQUIRE(f1lo < 0.0);
+    REQUIRE(f1hi > 0.0);
+    for (int it = 0; it < 100; ++it) {
+      double f1m;
+      f_at(0.5 * (lo + hi), f1m);
+      (f1m < 0.0 ? lo : hi) = 0.5 * (lo + hi);
+    }
+    double f1;
+    const double f_ref = f_at(0.5 * (lo + hi), f1);
+    const double angle = std::abs(0.5 * (lo + hi) - th);
+    ++edges;
+    beyond_1e9 += angle > 1e-9 ? 1 : 0;
+    worst_angle = std::max(worst_angle, angle);
+    worst_f = std::max(worst_f, std::abs(c.overlap_m - f_ref));
+  }
+  INFO("edge contacts " << edges << ", normals beyond 1e-9 rad " << beyond_1e9 << ", worst " << worst_angle);
+  CHECK(edges > 1000);
+  // A search on f alone (Brent, before 2026-12-18) left half of them beyond 1e-9 rad, the worst
+  // at 8e-8; Newton on f' places nearly all to 1e-9 (the rest where Brent takes over).
+  CHECK(beyond_1e9 < edges / 10);
+  CHECK(worst_angle < 1e-7);
+  CHECK(worst_f < 1e-13);
 }
 
 TEST_CASE("cylinder bound: never rules out a particle that touches the wall, rules out those clearly inside", "[superquadric]") {

@@ -711,9 +711,19 @@ double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, dou
   return x;
 }
 
-// Minimum of g over [lo, hi]: a scan of n+1 points, then Brent between the neighbours of the best.
-template <class G>
-double scan_minimise(G&& g, double lo, double hi, int n, double tol, double& g_min) {
+// Minimum of g over [lo, hi]: a scan of n+1 points, then damped Newton from the best of them,
+// where g3(x, g, g1, g2) gives g and its first two derivatives (g_round: how far rounding moves
+// g). A step that raises g beyond rounding is halved (up to 6 times), one whose predicted
+// decrease is below rounding taken as it is; a step past lo or hi ends the search on that end if
+// g rises from it. Newton stops when its step is below tol. It hands over to Brent's method between the best
+// point's neighbours where g is not convex at an iterate, no halving helps or 12 steps have not
+// converged (then *refined is false). Brent alone took about 25 evaluations after the scan
+// here: the minimum is flat to rounding long before tol, so its last steps are golden-section
+// ones. Newton takes 2-4.
+template <class G, class G3>
+double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double tol, double g_round, double& g_min,
+                            bool* refined = nullptr) {
+  if (refined) *refined = false;
   int best = 0;
   double gb = std::numeric_limits<double>::infinity();
   const double step = (hi - lo) / n;
@@ -725,14 +735,67 @@ double scan_minimise(G&& g, double lo, double hi, int n, double tol, double& g_m
     }
   }
   const double a = lo + std::max(0, best - 1) * step, b = lo + std::min(n, best + 1) * step;
+  double x = lo + best * step, gx, g1, g2;
+  g3(x, gx, g1, g2);  // (g3's g may differ from g's by rounding: the comparisons below use g3's)
+  for (int it = 0; it < 12; ++it) {
+    if (!(g2 > 0.0)) break;
+    double d = -g1 / g2;
+    if (!(std::abs(d) > tol)) {
+      g_min = gx;
+      if (refined) *refined = true;
+      return x;
+    }
+    if (!(-0.5 * g1 * d > g_round) && x + d >= a && x + d <= b) {
+      // The decrease is below rounding, so g cannot judge the step; g1 and g2 still can (the
+      // step is the model's, near its minimum): take it.
+      x += d;
+      g3(x, gx, g1, g2);
+      continue;
+    }
+    bool accepted = false;
+    for (int half = 0; half < 7 && !accepted; ++half, d *= 0.5) {
+      const double xn = x + d;
+      if (!(xn >= a && xn <= b)) {
+        const double end = xn < a ? a : b;
+        if (half == 0 && (end == lo || end == hi)) {
+          double ge, g1e, g2e;
+          g3(end, ge, g1e, g2e);
+          if (ge <= gx + g_round && (end == lo ? g1e >= 0.0 : g1e <= 0.0)) {
+            g_min = ge;
+            if (refined) *refined = true;
+            return end;
+          }
+        }
+        continue;
+      }
+      double gn, g1n, g2n;
+      g3(xn, gn, g1n, g2n);
+      if (gn <= gx + g_round) {
+        x = xn;
+        gx = gn;
+        g1 = g1n;
+        g2 = g2n;
+        accepted = true;
+      }
+    }
+    if (!accepted) break;
+  }
   double gm;
-  const double x = brent_minimise(g, a, b, tol, 100, gm);
+  const double xb = brent_minimise(g, a, b, tol, 100, gm);
   if (gm <= gb) {
     g_min = gm;
-    return x;
+    return xb;
   }
   g_min = gb;
   return lo + best * step;
+}
+
+// u^T H v of a support query's factored Hessian (SupportCurvature), for u = v = r in the
+// body frame: coef (sum diag_i w_i^2 - (sigma . w)^2) with w = (a, b, c) * r.
+double support_quadratic_form(const SuperQuadric& A, const SupportCurvature& k, const Vec3& r) {
+  const Vec3 w = Vec3(A.a_m, A.b_m, A.c_m).cwiseProduct(r);
+  const double sw = k.sigma.dot(w);
+  return k.coef * (k.diag.dot(w.cwiseProduct(w)) - sw * sw);
 }
 
 // Which triangle features the search may skip (the mesh knows that flat ones are never genuine).
@@ -795,8 +858,21 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       Vec3 p;
       return body_support(bA, -n, p) + n.dot(p0);
     };
+    // With s the support point in -n (relative to the centre): f = n . (p0 - s),
+    // f' = n' . (p0 - s), f'' = n'^T R H R^T n' - f (n'' = -n; H the support Hessian).
+    auto f_edge3 = [&](double th, double& f, double& f1, double& f2) {
+      const double c = std::cos(th), sn = std::sin(th);
+      const Vec3 n = c * N + sn * u, dn = c * u - sn * N;
+      Vec3 sl;
+      SupportCurvature k;
+      superquadric_support_curvature(A, R.transpose() * (-n), sl, k);
+      const Vec3 gap = p0 - R * sl;
+      f = n.dot(gap);
+      f1 = dn.dot(gap);
+      f2 = support_quadratic_form(A, k, R.transpose() * dn) - f;
+    };
     double fe;
-    const double th = scan_minimise(f_edge, 0.0, pi, 8, 1e-10, fe);
+    const double th = scan_newton_minimise(f_edge, f_edge3, 0.0, pi, 8, 1e-10, 1e-15 * r_bound, fe);
     if (!(fe > 0.0)) {
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
       best.overlap_m = fe;
@@ -948,17 +1024,34 @@ ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Ve
     const Vec3 u(std::cos(phi), std::sin(phi), 0.0);
     return -(u.dot(x) + superquadric_support(A, Rt * u));
   };
+  // With p the world support point along u and u' = du/dphi: H' = u' . p and
+  // H'' = u'^T R H R^T u' - H (u'' = -u; H the support Hessian), for Newton on -H.
+  auto neg_extent3 = [&](double phi, double& g, double& g1, double& g2) {
+    const double c = std::cos(phi), sn = std::sin(phi);
+    const Vec3 u(c, sn, 0.0), du(-sn, c, 0.0);
+    Vec3 sl;
+    SupportCurvature k;
+    const double h = superquadric_support_curvature(A, Rt * u, sl, k);
+    const Vec3 p = x + R * sl;
+    const double extent = u.dot(x) + h;
+    g = -extent;
+    g1 = -du.dot(p);
+    g2 = extent - support_quadratic_form(A, k, Rt * du);
+  };
   const double phi_x = std::atan2(x.y(), x.x());
   const double half = rho > r_bound ? std::asin(r_bound / rho) : pi;
   double g;
-  double phi = scan_minimise(neg_extent, phi_x - half, phi_x + half, 8, 1e-12, g);
+  bool refined = false;
+  double phi = scan_newton_minimise(neg_extent, neg_extent3, phi_x - half, phi_x + half, 8, 1e-12,
+                                    1e-15 * (rho + r_bound), g, &refined);
   Vec3 pl;
   superquadric_support_point(A, Rt * Vec3(std::cos(phi), std::sin(phi), 0.0), pl);
   Vec3 p = x + R * pl;  // deepest point, world
-  // Brent leaves phi good to ~1e-8 (the maximum is flat); at the maximum the support point lies
-  // at azimuth phi, so step phi to the azimuth of p while that does not lower the extent (it
-  // contracts by about the particle's curvature radius over R; on a flat face it would not).
-  for (int it = 0; it < 3; ++it) {
+  // Where Brent ran instead of Newton it leaves phi good to ~1e-8 (the maximum is flat); at the
+  // maximum the support point lies at azimuth phi, so step phi to the azimuth of p while that
+  // does not lower the extent (it contracts by about the particle's curvature radius over R; on a
+  // flat face it would not).
+  for (int it = 0; it < 3 && !refined; ++it) {
     const double phi_new = std::atan2(p.y(), p.x());
     const double g_new = neg_extent(phi_new);
     if (!(g_new <= g + 1e-15 * std::abs(g))) break;

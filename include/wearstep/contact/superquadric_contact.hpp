@@ -115,9 +115,10 @@ ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x_m, 
 
 // Inner wall of the cylinder of radius R about the z axis, the particle inside. Exact: the
 // overlap is the largest horizontal radius of the particle less R, i.e. max over azimuth phi of
-// H_A(u(phi)) - R, u(phi) = (cos phi, sin phi, 0), found by a scan and Brent's method over the
-// particle's angular width seen from the axis (to 1e-12 rad in phi, so the overlap is exact to
-// rounding for the maximum found). Normal -u(phi*) (radially inwards), point midway between the
+// H_A(u(phi)) - R, u(phi) = (cos phi, sin phi, 0), found by a scan over the particle's angular
+// width seen from the axis and Newton from its best point (Brent's method where Newton cannot
+// go on: not concave there, e.g. a flat face), to 1e-12 rad in phi, so the overlap is exact to
+// rounding for the maximum found. Normal -u(phi*) (radially inwards), point midway between the
 // deepest point and the wall along the radius. Where a flat face lies against the wall there are
 // two near-equal maxima (the ends of the face, since the wall curves towards them); the larger
 // one sampled is reported, so the point may swap ends as the particle turns.
@@ -140,8 +141,8 @@ bool superquadric_cylinder_may_touch(const SuperQuadric& A, const Vec3& x_m, con
 //    (then N is a local minimum of f; for a face of a mesh it is the contact wanted, and for an
 //    isolated triangle it is the penetration depth unless the overlap is so large that sliding
 //    off over an edge would be shorter);
-//  - edges: normals across the edge from N round to -N, a 1-D minimisation of f (scan and
-//    Brent's method, 1e-10 rad), kept if the particle's deepest point projects onto the segment
+//  - edges: normals across the edge from N round to -N, a 1-D minimisation of f (a scan, then
+//    Newton, or Brent's method where Newton cannot go on; 1e-10 rad), kept if the particle's deepest point projects onto the segment
 //    and the minimum is not at N or -N (those belong to the faces);
 //  - vertices inside the particle: the vertex's depth (the pair method with B a point), kept if
 //    its normal lies in the vertex's normal cone;
