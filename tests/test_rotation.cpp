@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <random>
 
 #include "wearstep/core/small_angle.hpp"
 #include "wearstep/physics/rotation.hpp"
@@ -244,4 +246,37 @@ TEST_CASE("rotation: small-angle series and quat_exp agree with long-double cos 
   CHECK(worst_cos <= 3e-16);
   CHECK(worst_sinc <= 3e-16);
   CHECK(worst_quat <= 5e-16);
+}
+
+TEST_CASE("rotation: the two-body drift gives each body's single drift bit for bit", "[physics][rotation]") {
+  // The super-quadric engine drifts particles in twos (rotation_drift_2); the results must not
+  // depend on the pairing: exact equality with rotation_drift on each.
+  std::mt19937_64 rng(23);
+  std::normal_distribution<double> g;
+  auto same = [](const RotationState& x, const RotationState& y) {
+    return std::memcmp(x.q.coeffs().data(), y.q.coeffs().data(), 4 * sizeof(double)) == 0 &&
+           std::memcmp(x.omega_body_rad_s.data(), y.omega_body_rad_s.data(), 3 * sizeof(double)) == 0;
+  };
+  int equal = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    RotationState s[2];
+    Vec3 I[2], T[2];
+    for (int b = 0; b < 2; ++b) {
+      s[b].q = Quat(g(rng), g(rng), g(rng), g(rng)).normalized();
+      s[b].omega_body_rad_s = Vec3(g(rng), g(rng), g(rng)) * 50.0;
+      I[b] = Vec3(1.0 + std::abs(g(rng)), 1.0 + std::abs(g(rng)), 1.0 + std::abs(g(rng))) * 1e-10;
+      T[b] = Vec3(g(rng), g(rng), g(rng)) * 1e-8;
+    }
+    const double dt = 5e-6;
+    const Quat q_before = s[0].q;
+    RotationState one[2] = {s[0], s[1]};
+    for (int b = 0; b < 2; ++b) rotation_drift(one[b], I[b], T[b], dt);
+    const Vec3* Ip[2] = {&I[0], &I[1]};
+    const Vec3* Tp[2] = {&T[0], &T[1]};
+    rotation_drift_2(s, Ip, Tp, dt);
+    equal += (same(s[0], one[0]) ? 1 : 0) + (same(s[1], one[1]) ? 1 : 0);
+    // And it turned: the test compares real steps.
+    CHECK((s[0].q.coeffs() - q_before.coeffs()).norm() > 1e-6);
+  }
+  CHECK(equal == 2000);
 }

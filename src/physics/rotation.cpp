@@ -38,26 +38,48 @@ double rotational_energy(const RotationState& s, const Vec3& I) {
   return 0.5 * s.omega_body_rad_s.dot(I.cwiseProduct(s.omega_body_rad_s));
 }
 
-void rotation_drift(RotationState& s, const Vec3& I, const Vec3& torque_world_start, double dt) {
+namespace {
+// rotation_drift of N bodies, stage by stage: each body's arithmetic is exactly that of a call on
+// its own, but the N chains of dependent operations (the correctors) are interleaved, so the
+// processor overlaps them instead of waiting on one chain's latency.
+template <int N>
+void rotation_drifts(RotationState* s, const Vec3* const* I, const Vec3* const* torque_world_start, double dt) {
   const double half = 0.5 * dt;
-  // Half-kicked angular momentum, expressed in the start-of-step body frame.
-  const Vec3 tau_b = s.q.conjugate() * torque_world_start;
-  const Vec3 Lb = I.cwiseProduct(s.omega_body_rad_s) + half * tau_b;
-  // Mid-step angular velocity: w_mid = I^-1 d^-1 Lb with d = Exp(dt/2 w_mid) (rotation from the
-  // start body frame to the mid-step body frame). Predictor: d = identity.
-  Vec3 w_mid = Lb.cwiseQuotient(I);
-  for (int k = 0; k < kCorrectors; ++k) {
-    const Quat d = quat_exp(half * w_mid);
-    w_mid = (d.conjugate() * Lb).cwiseQuotient(I);
+  Vec3 Lb[N], w_mid[N];
+  for (int b = 0; b < N; ++b) {
+    // Half-kicked angular momentum, expressed in the start-of-step body frame.
+    const Vec3 tau_b = s[b].q.conjugate() * *torque_world_start[b];
+    Lb[b] = I[b]->cwiseProduct(s[b].omega_body_rad_s) + half * tau_b;
+    // Mid-step angular velocity: w_mid = I^-1 d^-1 Lb with d = Exp(dt/2 w_mid) (rotation from
+    // the start body frame to the mid-step body frame). Predictor: d = identity.
+    w_mid[b] = Lb[b].cwiseQuotient(*I[b]);
   }
-  // Direct multiplication over the full step.
-  const Quat e = quat_exp(dt * w_mid);
-  Quat q = s.q * e;
-  // One Newton step towards |q| = 1 (the error is rounding only, so this is a rounding fix).
-  q.coeffs() *= 0.5 * (3.0 - q.coeffs().squaredNorm());
-  s.q = q;
-  // The same world angular momentum, seen in the new body frame.
-  s.omega_body_rad_s = (e.conjugate() * Lb).cwiseQuotient(I);
+  for (int k = 0; k < kCorrectors; ++k)
+    for (int b = 0; b < N; ++b) {
+      const Quat d = quat_exp(half * w_mid[b]);
+      w_mid[b] = (d.conjugate() * Lb[b]).cwiseQuotient(*I[b]);
+    }
+  for (int b = 0; b < N; ++b) {
+    // Direct multiplication over the full step.
+    const Quat e = quat_exp(dt * w_mid[b]);
+    Quat q = s[b].q * e;
+    // One Newton step towards |q| = 1 (the error is rounding only, so this is a rounding fix).
+    q.coeffs() *= 0.5 * (3.0 - q.coeffs().squaredNorm());
+    s[b].q = q;
+    // The same world angular momentum, seen in the new body frame.
+    s[b].omega_body_rad_s = (e.conjugate() * Lb[b]).cwiseQuotient(*I[b]);
+  }
+}
+}  // namespace
+
+void rotation_drift(RotationState& s, const Vec3& I, const Vec3& torque_world_start, double dt) {
+  const Vec3* Ip[1] = {&I};
+  const Vec3* Tp[1] = {&torque_world_start};
+  rotation_drifts<1>(&s, Ip, Tp, dt);
+}
+
+void rotation_drift_2(RotationState s[2], const Vec3* const I[2], const Vec3* const torque_world_start[2], double dt) {
+  rotation_drifts<2>(s, I, torque_world_start, dt);
 }
 
 void rotation_kick(RotationState& s, const Vec3& I, const Vec3& torque_world_end, double dt) {

@@ -188,32 +188,51 @@ void Engine::step_superquadric(double blade_angle_after_rad) {
   auto& P = s_.particles;
   const double dt = scene_.dt_s, half = 0.5 * dt;
   double max_disp2 = 0.0;
-  // Half kick and drift of position and orientation; predicted end-of-step velocities.
+  // Half kick and drift of position and orientation; predicted end-of-step velocities. The
+  // particles go in twos through the rotation integrator (rotation_drift_2: the same results,
+  // its two chains of dependent operations overlapped).
+  const std::size_t n_twos = (n_ + 1) / 2;
 #pragma omp parallel for schedule(static) reduction(max : max_disp2)
-  for (std::size_t p = 0; p < n_; ++p) {
-    const Vec3 a = P.force_N[p] / P.mass_kg[p];
-    P.v_m_s[p] += half * a;
-    const Vec3 x_old = P.x_m[p];
-    P.x_m[p] += dt * P.v_m_s[p];
-    motion_[p].drift_m = P.x_m[p] - x_old;
-    const Vec3 v_pred = P.v_m_s[p] + half * a;
-    RotationState rs{q_[p], q_[p].conjugate() * P.omega_rad_s[p]};
-    const Vec3& I = P.inertia_kg_m2[p];
-    rotation_drift(rs, I, P.torque_N_m[p], dt);
-    {
-      // Bound on the angle of the drift's rotation q_old^-1 q_new, 2 atan2(|v|, |w|) <= 2 |v| / |w|
-      // (a step turns a particle by far less than a radian; the exact angle past 0.1 of |w|).
-      const Quat dq = q_[p].conjugate() * rs.q;
-      const double sv = dq.vec().norm(), cw = std::abs(dq.w());
-      const double angle = sv < 0.1 * cw ? 2.0 * sv / cw : 2.0 * std::atan2(sv, cw);
-      motion_[p].turn_rad = angle * (1.0 + 1e-9) + 1e-15;
+  for (std::size_t t = 0; t < n_twos; ++t) {
+    const std::size_t p0 = 2 * t, n_here = std::min<std::size_t>(2, n_ - p0);
+    RotationState rs[2];
+    const Vec3* I[2];
+    const Vec3* T[2];
+    Vec3 a[2];
+    for (std::size_t i = 0; i < n_here; ++i) {
+      const std::size_t p = p0 + i;
+      a[i] = P.force_N[p] / P.mass_kg[p];
+      P.v_m_s[p] += half * a[i];
+      const Vec3 x_old = P.x_m[p];
+      P.x_m[p] += dt * P.v_m_s[p];
+      motion_[p].drift_m = P.x_m[p] - x_old;
+      rs[i] = RotationState{q_[p], q_[p].conjugate() * P.omega_rad_s[p]};
+      I[i] = &P.inertia_kg_m2[p];
+      T[i] = &P.torque_N_m[p];
     }
-    q_[p] = rs.q;
-    rot_[p] = rs.q.normalized().toRotationMatrix();
-    omega_body_[p] = rs.omega_body_rad_s;
-    kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_pred, rs.q * rotation_predict_omega_body(rs, I, P.torque_N_m[p], dt),
-                         P.v_m_s[p], rs.q * rs.omega_body_rad_s};
-    max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
+    if (n_here == 2)
+      rotation_drift_2(rs, I, T, dt);
+    else
+      rotation_drift(rs[0], *I[0], *T[0], dt);
+    for (std::size_t i = 0; i < n_here; ++i) {
+      const std::size_t p = p0 + i;
+      const Vec3 v_pred = P.v_m_s[p] + half * a[i];
+      {
+        // Bound on the angle of the drift's rotation q_old^-1 q_new, 2 atan2(|v|, |w|) <= 2 |v| / |w|
+        // (a step turns a particle by far less than a radian; the exact angle past 0.1 of |w|).
+        const Quat dq = q_[p].conjugate() * rs[i].q;
+        const double sv = dq.vec().norm(), cw = std::abs(dq.w());
+        const double angle = sv < 0.1 * cw ? 2.0 * sv / cw : 2.0 * std::atan2(sv, cw);
+        motion_[p].turn_rad = angle * (1.0 + 1e-9) + 1e-15;
+      }
+      q_[p] = rs[i].q;
+      rot_[p] = rs[i].q.normalized().toRotationMatrix();
+      omega_body_[p] = rs[i].omega_body_rad_s;
+      kin_[p] = Kinematics{P.x_m[p], P.radius_m[p], v_pred,
+                           rs[i].q * rotation_predict_omega_body(rs[i], *I[i], P.torque_N_m[p], dt), P.v_m_s[p],
+                           rs[i].q * rs[i].omega_body_rad_s};
+      max_disp2 = std::max(max_disp2, (P.x_m[p] - x_at_build_[p]).squaredNorm());
+    }
   }
   s_.blade.angle_rad = blade_angle_after_rad;
   if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
