@@ -714,12 +714,12 @@ double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, dou
 // Minimum of g over [lo, hi]: a scan of n+1 points, then damped Newton from the best of them,
 // where g3(x, g, g1, g2) gives g and its first two derivatives (g_round: how far rounding moves
 // g). A step that raises g beyond rounding is halved (up to 6 times), one whose predicted
-// decrease is below rounding taken as it is; a step past lo or hi ends the search on that end if
-// g rises from it. Newton stops when its step is below tol. It hands over to Brent's method between the best
-// point's neighbours where g is not convex at an iterate, no halving helps or 12 steps have not
-// converged (then *refined is false). Brent alone took about 25 evaluations after the scan
-// here: the minimum is flat to rounding long before tol, so its last steps are golden-section
-// ones. Newton takes 2-4.
+// decrease is below rounding is taken as it is; a step past lo or hi ends the search on that
+// end if g rises from it. Newton stops when its step is below tol. It hands over to Brent's
+// method between the best point's neighbours where g is not convex at an iterate, no halving
+// helps or 12 steps have not converged (then *refined is false). Brent alone took about 25
+// evaluations after the scan here: the minimum is flat to rounding long before tol, so its last
+// steps are golden-section ones. Newton takes 2-4.
 template <class G, class G3>
 double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double tol, double g_round, double& g_min,
                             bool* refined = nullptr) {
@@ -790,8 +790,8 @@ double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double 
   return lo + best * step;
 }
 
-// u^T H v of a support query's factored Hessian (SupportCurvature), for u = v = r in the
-// body frame: coef (sum diag_i w_i^2 - (sigma . w)^2) with w = (a, b, c) * r.
+// r^T H r for a support query's factored Hessian H (SupportCurvature), r in the body frame:
+// coef (sum diag_i w_i^2 - (sigma . w)^2) with w = (a, b, c) * r.
 double support_quadratic_form(const SuperQuadric& A, const SupportCurvature& k, const Vec3& r) {
   const Vec3 w = Vec3(A.a_m, A.b_m, A.c_m).cwiseProduct(r);
   const double sw = k.sigma.dot(w);
