@@ -717,9 +717,10 @@ double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, dou
 // decrease is below rounding is taken as it is; a step past lo or hi ends the search on that
 // end if g rises from it. Newton stops when its step is below tol. It hands over to Brent's
 // method between the best point's neighbours where g is not convex at an iterate, no halving
-// helps or 12 steps have not converged (then *refined is false). Brent alone took about 25
-// evaluations after the scan here: the minimum is flat to rounding long before tol, so its last
-// steps are golden-section ones. Newton takes 2-4.
+// helps or 12 steps have not converged (then *refined is false; when it is true, g3's last
+// call was at the point returned, so callers may keep what it computed there). Brent alone took
+// about 25 evaluations after the scan here: the minimum is flat to rounding long before tol, so
+// its last steps are golden-section ones. Newton takes 2-4.
 template <class G, class G3>
 double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double tol, double g_round, double& g_min,
                             bool* refined = nullptr) {
@@ -860,19 +861,22 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     };
     // With s the support point in -n (relative to the centre): f = n . (p0 - s),
     // f' = n' . (p0 - s), f'' = n'^T R H R^T n' - f (n'' = -n; H the support Hessian).
+    Vec3 s_last;  // the support point (from the centre) of f_edge3's last evaluation
     auto f_edge3 = [&](double th, double& f, double& f1, double& f2) {
       const double c = std::cos(th), sn = std::sin(th);
       const Vec3 n = c * N + sn * u, dn = c * u - sn * N;
       Vec3 sl;
       SupportCurvature k;
       superquadric_support_curvature(A, R.transpose() * (-n), sl, k);
-      const Vec3 gap = p0 - R * sl;
+      s_last = R * sl;
+      const Vec3 gap = p0 - s_last;
       f = n.dot(gap);
       f1 = dn.dot(gap);
       f2 = support_quadratic_form(A, k, R.transpose() * dn) - f;
     };
     double fe;
-    const double th = scan_newton_minimise(f_edge, f_edge3, 0.0, pi, 8, 1e-10, 1e-15 * r_bound, fe);
+    bool refined = false;
+    const double th = scan_newton_minimise(f_edge, f_edge3, 0.0, pi, 8, 1e-10, 1e-15 * r_bound, fe, &refined);
     if (!(fe > 0.0)) {
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
       best.overlap_m = fe;
@@ -884,8 +888,8 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     // A minimum at theta = 0 or pi is the front or back face's, not the edge's.
     if (th < 1e-8 || th > pi - 1e-8 || fe >= f_best) continue;
     const Vec3 n = std::cos(th) * N + std::sin(th) * u;
-    Vec3 p;
-    body_support(bA, -n, p);
+    Vec3 p = s_last;  // where Newton converged, its last evaluation was at th
+    if (!refined) body_support(bA, -n, p);
     const double t = (p - p0).dot(e) / e2;
     if (t < 0.0 || t > 1.0) continue;  // the minimum belongs to a vertex
     f_best = fe;
@@ -1026,13 +1030,14 @@ ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Ve
   };
   // With p the world support point along u and u' = du/dphi: H' = u' . p and
   // H'' = u'^T R H R^T u' - H (u'' = -u; H the support Hessian), for Newton on -H.
+  Vec3 p_last;  // the world support point of neg_extent3's last evaluation
   auto neg_extent3 = [&](double phi, double& g, double& g1, double& g2) {
     const double c = std::cos(phi), sn = std::sin(phi);
     const Vec3 u(c, sn, 0.0), du(-sn, c, 0.0);
     Vec3 sl;
     SupportCurvature k;
     const double h = superquadric_support_curvature(A, Rt * u, sl, k);
-    const Vec3 p = x + R * sl;
+    const Vec3& p = p_last = x + R * sl;
     const double extent = u.dot(x) + h;
     g = -extent;
     g1 = -du.dot(p);
@@ -1045,8 +1050,11 @@ ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Ve
   double phi = scan_newton_minimise(neg_extent, neg_extent3, phi_x - half, phi_x + half, 8, 1e-12,
                                     1e-15 * (rho + r_bound), g, &refined);
   Vec3 pl;
-  superquadric_support_point(A, Rt * Vec3(std::cos(phi), std::sin(phi), 0.0), pl);
-  Vec3 p = x + R * pl;  // deepest point, world
+  Vec3 p = p_last;  // deepest point, world (where Newton converged, its last evaluation was at phi)
+  if (!refined) {
+    superquadric_support_point(A, Rt * Vec3(std::cos(phi), std::sin(phi), 0.0), pl);
+    p = x + R * pl;
+  }
   // Where Brent ran instead of Newton it leaves phi good to ~1e-8 (the maximum is flat); at the
   // maximum the support point lies at azimuth phi, so step phi to the azimuth of p while that
   // does not lower the extent (it contracts by about the particle's curvature radius over R; on a
