@@ -2,7 +2,9 @@
 # Same-bits check of two wearstep binaries: each runs the same scenes (spheres full and half
 # bowl, super-quadrics; init, part of a window, a whole window with erosion; 1 and 2 threads)
 # and every state group of the two outputs must be equal (h5diff, provenance excluded).
-# Start states are made once by the reference binary and kept in $SAMEBITS_DIR.
+# Start states are made once by the reference binary and kept in $SAMEBITS_DIR. Where the two
+# binaries write different format versions, the reference's outputs are converted by the new
+# binary before they are compared.
 #
 # Usage: bash bench/samebits.sh REF_BIN NEW_BIN
 #   SAMEBITS_DIR (default /tmp/wearstep-samebits), SAMEBITS_SCENES (default: all)
@@ -49,8 +51,16 @@ for bin in ref new; do
   "$b" step "$o/init-sphere.h5" -o "$o/tiny-win.h5" --quiet --threads 2 >/dev/null
   "$b" step "$dir/tiny-sq-0.h5" -o "$o/tiny-sq-win.h5" --quiet --threads 2 >/dev/null
 done
+version() { h5dump -a format_version "$1" 2>/dev/null | sed -n 's/^ *(0): *//p'; }
 for f in init-sphere init-sq mini-1 mini-2 mini-half-1 mini-half-2 tiny-sq-1 tiny-sq-2 tiny-win tiny-sq-win; do
-  compare "$dir/out-ref/$f.h5" "$dir/out-new/$f.h5" "$f"
+  a=$dir/out-ref/$f.h5
+  if [ "$(version "$a")" != "$(version "$dir/out-new/$f.h5")" ]; then
+    # Another format version: the new binary reads the reference's file (converting it) and
+    # writes it in its own format (a fork that changes nothing), so meaning is compared.
+    "$new" fork "$a" -o "$dir/out-ref/$f.converted.h5" --force >/dev/null
+    a=$dir/out-ref/$f.converted.h5
+  fi
+  compare "$a" "$dir/out-new/$f.h5" "$f"
 done
 # thread invariance of the new binary
 compare "$dir/out-new/mini-1.h5" "$dir/out-new/mini-2.h5" "new: mini 1 vs 2 threads"

@@ -43,17 +43,18 @@ namespace {
 
 struct Search {
   SuperQuadric A, B;
-  Vec3 xA, xB, warm;
+  Vec3 xA, xB;
+  WarmStart warm;
   Vec3 step = Vec3::Zero();  // the stored warm-start step (zero with --plain, or if warm changed frame)
   Eigen::Matrix3d RA, RB;
-  Vec3 start() const { return extrapolated_warm_start(warm, step); }
+  WarmStart start() const { return extrapolated_warm_start(warm, step); }
 };
 
 // The search as the engine does it (from the extrapolated start), or with other options and,
 // if given, another start.
-ShapeContact search(const Search& x, const ShapeContactOptions& o, const Vec3* other_start = nullptr) {
-  const Vec3 start = x.start();
-  const Vec3* from = other_start ? other_start : (x.warm.squaredNorm() > 0.0 ? &start : nullptr);
+ShapeContact search(const Search& x, const ShapeContactOptions& o, const WarmStart* other_start = nullptr) {
+  const WarmStart start = x.start();
+  const WarmStart* from = other_start ? other_start : (x.warm.empty() ? nullptr : &start);
   return superquadric_pair_contact(x.A, x.xA, x.RA, x.B, x.xB, x.RB, o, from);
 }
 
@@ -118,12 +119,14 @@ int main(int argc, char** argv) {
       if (!((P.x_m[a] - P.x_m[b]).squaredNorm() < r * r)) continue;
       // The stored warm start is where the engine's last search ended, so it is searched from
       // there; the stored step (the engine's last change of it) carries on to the next step.
-      const Vec3 stored = h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero();
+      const WarmStart stored{h < H.warm_start.size() ? H.warm_start[h] : Vec3::Zero(),
+                             h < H.warm_start_frame.size() ? static_cast<WarmStartFrame>(H.warm_start_frame[h])
+                                                           : WarmStartFrame::body_a};
       const Vec3 stored_step = !plain && h < H.warm_start_step.size() ? H.warm_start_step[h] : Vec3::Zero();
       const ShapeContact c0 = superquadric_pair_contact(
           particle_shape(P0, a), P0.x_m[a], particle_orientation(P0, a).normalized().toRotationMatrix(),
           particle_shape(P0, b), P0.x_m[b], particle_orientation(P0, b).normalized().toRotationMatrix(), o,
-          stored.squaredNorm() > 0.0 ? &stored : nullptr);
+          stored.empty() ? nullptr : &stored);
       Search x{particle_shape(P, a), particle_shape(P, b), P.x_m[a], P.x_m[b], c0.warm_start, Vec3::Zero(),
                particle_orientation(P, a).normalized().toRotationMatrix(),
                particle_orientation(P, b).normalized().toRotationMatrix()};
@@ -188,7 +191,7 @@ int main(int argc, char** argv) {
         if (!out[i].touching) continue;
         const Search& x = searches[i];
         double ref = std::min(out[i].overlap_m, search(x, tight).overlap_m);
-        if (x.warm.squaredNorm() > 0.0) ref = std::min(ref, search(x, tight, &x.warm).overlap_m);
+        if (!x.warm.empty()) ref = std::min(ref, search(x, tight, &x.warm).overlap_m);
         const double e = (out[i].overlap_m - ref) / smallest_half_extent(x);
         worst = std::max(worst, e);
         ++bins[e <= 1e-12 ? 0 : e <= 1e-10 ? 1 : e <= 1e-8 ? 2 : e <= 1e-6 ? 3 : 4];

@@ -52,11 +52,11 @@ void fill_contact(ShapeContact& c, const Eval& e, const Vec3& origin, const Body
   // The normal follows the flatter body as the two turn (a face lying on the other body's
   // edge or corner), so the next search starts best from it in that body's frame: where the
   // flatter one is a blocky face, a start from the other frame lands across the face's cusp
-  // and Newton converges only linearly back. Length 2 marks B's frame (see the header).
+  // and Newton converges only linearly back.
   if (flatness(B, e.sB) > flatness(A, e.sA))
-    c.warm_start = 2.0 * (B.R.transpose() * e.n);
+    c.warm_start = WarmStart{B.R.transpose() * e.n, WarmStartFrame::body_b};
   else
-    c.warm_start = A.R.transpose() * e.n;
+    c.warm_start = WarmStart{A.R.transpose() * e.n, WarmStartFrame::body_a};
 }
 
 }  // namespace
@@ -149,14 +149,14 @@ bool boxes_separated(const Vec3& eA, const Mat3& RA, const Vec3& eB, const Mat3&
 
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, const Quat& qA, const SuperQuadric& B,
                                        const Vec3& xB, const Quat& qB, const ShapeContactOptions& o,
-                                       const Vec3* warm_start, ContactCounters* counters) {
+                                       const WarmStart* warm_start, ContactCounters* counters) {
   return superquadric_pair_contact(A, xA, qA.normalized().toRotationMatrix(), B, xB, qB.normalized().toRotationMatrix(),
                                    o, warm_start, counters);
 }
 
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, const Mat3& RA, const SuperQuadric& B,
                                        const Vec3& xB, const Mat3& RB, const ShapeContactOptions& o,
-                                       const Vec3* warm_start, ContactCounters* counters) {
+                                       const WarmStart* warm_start, ContactCounters* counters) {
   ShapeContact c;
   const Vec3 d = xA - xB;  // work relative to B's centre: positions far from the origin lose no digits
   const double r_sum = box_radius(A) + box_radius(B);
@@ -168,13 +168,13 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
     c.overlap_m = A.a_m + B.a_m - dn;
     c.touching = c.overlap_m > 0.0;
     c.point_m = xA - (A.a_m - 0.5 * c.overlap_m) * c.normal;
-    c.warm_start = RA.transpose() * c.normal;
+    c.warm_start = WarmStart{RA.transpose() * c.normal, WarmStartFrame::body_a};
     if (counters) count_contact(*counters, c);
     return c;
   }
   // The box test only pays for pairs without a warm start: one with a warm start was searched
   // last step, is close, and is settled faster by Newton from its warm start (see the header).
-  const bool warm = warm_start && warm_start->allFinite() && warm_start->squaredNorm() > 0.0;
+  const bool warm = warm_start && warm_start->normal.allFinite() && !warm_start->empty();
   if (!warm && boxes_separated(Vec3(A.a_m, A.b_m, A.c_m), RA, Vec3(B.a_m, B.b_m, B.c_m), RB, -d)) return c;
   const Body bA{&A, d, RA};
   const Body bB{&B, Vec3::Zero(), RB};
@@ -182,7 +182,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
   Vec3 n0 = Vec3::UnitZ();
   const double dn = d.norm();
   if (warm)
-    n0 = ((warm_start->squaredNorm() > 2.0 ? RB : RA) * *warm_start).normalized();  // length 2: B's frame
+    n0 = ((warm_start->frame == WarmStartFrame::body_b ? RB : RA) * warm_start->normal).normalized();
   else if (dn > 0.0)
     n0 = cold_start(bA, bB, d / dn);
   c = solve(bA, bB, n0, L, o, xB);
@@ -190,8 +190,8 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA, co
   return c;
 }
 
-Vec3 warm_start_step(const Vec3& before, const Vec3& after) {
-  return same_warm_start_frame(before, after) ? Vec3(after - before) : Vec3::Zero();
+Vec3 warm_start_step(const WarmStart& before, const WarmStart& after) {
+  return same_warm_start_frame(before, after) ? Vec3(after.normal - before.normal) : Vec3::Zero();
 }
 
 }  // namespace wearstep

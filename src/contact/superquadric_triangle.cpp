@@ -43,7 +43,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       best.overlap_m = f_face;
       best.normal = N;
       best.point_m = x + pA + 0.5 * f_face * N;
-      best.warm_start = R.transpose() * N;
+      best.warm_start = WarmStart{R.transpose() * N, WarmStartFrame::body_a};
       return best;
     }
   }
@@ -89,7 +89,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
       best.overlap_m = fe;
       best.normal = std::cos(th) * N + std::sin(th) * u;
-      best.warm_start = R.transpose() * best.normal;
+      best.warm_start = WarmStart{R.transpose() * best.normal, WarmStartFrame::body_a};
       feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::edge_ab) + k);
       return best;
     }
@@ -131,7 +131,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     best.overlap_m = f_best;
     best.normal = n_best;
     best.point_m = x + p_best + 0.5 * f_best * n_best;
-    best.warm_start = R.transpose() * n_best;
+    best.warm_start = WarmStart{R.transpose() * n_best, WarmStartFrame::body_a};
   }
   return best;
 }

@@ -24,7 +24,7 @@ ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x, co
   c.touching = depth > 0.0;
   c.normal = n;
   c.point_m = x + p + 0.5 * depth * n;
-  c.warm_start = R.transpose() * n;
+  c.warm_start = WarmStart{R.transpose() * n, WarmStartFrame::body_a};
   return c;
 }
 
@@ -100,7 +100,7 @@ ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Ve
   c.touching = depth > 0.0;
   c.normal = -u;
   c.point_m = p - 0.5 * depth * u;
-  c.warm_start = Rt * c.normal;
+  c.warm_start = WarmStart{Rt * c.normal, WarmStartFrame::body_a};
   return c;
 }
 

@@ -217,6 +217,20 @@ int check_format(const Io& io, hid_t file) {
   return static_cast<int>(version);
 }
 
+// Before version 6 a warm start kept in particle b's frame was marked by length 2 (unit in a's),
+// and its step had the same scale. Halving is exact, so the converted state searches from the
+// same directions and gives the same bits. The file's content hash is checked before this: it
+// covers the state as stored.
+void convert_warm_start_frames(PairHistory& h) {
+  h.warm_start_frame.assign(h.size(), 0);
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    if (!(h.warm_start[k].squaredNorm() > 2.0)) continue;
+    h.warm_start[k] *= 0.5;
+    if (k < h.warm_start_step.size()) h.warm_start_step[k] *= 0.5;
+    h.warm_start_frame[k] = 1;
+  }
+}
+
 State read_file(const Io& io) {
   const Handle fapl = file_access_properties(io);
   const Handle file =
@@ -233,6 +247,7 @@ State read_file(const Io& io) {
     if (stored != state_content_hash(s))
       io.fail("content hash mismatch: the data were altered or corrupted after writing");
   }
+  if (version < 6) convert_warm_start_frames(s.pair_history);
   return s;
 }
 

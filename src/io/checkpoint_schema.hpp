@@ -52,6 +52,7 @@ void walk_trajectory(S& s, V& v) {
   v.array("/contacts/pair/id_b", pair.id_b, "pairs");
   v.vecs("/contacts/pair/xi_m", pair.xi_m, "pairs");
   v.vecs("/contacts/pair/warm_start", pair.warm_start, "pairs");
+  v.optional_array("/contacts/pair/warm_start_frame", pair.warm_start_frame, "pairs", 6);
   v.optional_array("/contacts/pair/gap_m", pair.gap_m, "pairs", 3);
   v.optional_array("/contacts/pair/image", pair.image, "pairs", 4);
   v.optional_array("/contacts/pair/warm_step", pair.warm_start_step, "pairs", 5);

@@ -96,6 +96,9 @@ std::optional<std::string> find_inconsistency(const State& s) {
              ", which does not exist";
     const std::int32_t img = k < ph.image.size() ? ph.image[k] : 0;
     if (img != 0 && img != 1) return "/contacts/pair/image" + row(k) + " is " + std::to_string(img) + ", not 0 or 1";
+    const std::int32_t frame = k < ph.warm_start_frame.size() ? ph.warm_start_frame[k] : 0;
+    if (frame != 0 && frame != 1)
+      return "/contacts/pair/warm_start_frame" + row(k) + " is " + std::to_string(frame) + ", not 0 or 1";
     if (img == 0 ? a >= b : a > b)
       return "/contacts/pair" + row(k) + " has id_a " + (img == 0 ? ">=" : ">") + " id_b (" + std::to_string(a) +
              ", " + std::to_string(b) + ")";

@@ -121,8 +121,15 @@ StateDiff compare_states(const State& a, const State& b) {
     else {
       ++r.pairs_common;
       r.dxi = std::max(r.dxi, (a.pair_history.xi_m[i] - b.pair_history.xi_m[j]).norm());
-      if (i < a.pair_history.warm_start.size() && j < b.pair_history.warm_start.size())
-        r.dwarm = std::max(r.dwarm, (a.pair_history.warm_start[i] - b.pair_history.warm_start[j]).norm());
+      if (i < a.pair_history.warm_start.size() && j < b.pair_history.warm_start.size()) {
+        // Warm starts kept in different bodies' frames differ by their whole length.
+        const auto& fa = a.pair_history.warm_start_frame;
+        const auto& fb = b.pair_history.warm_start_frame;
+        const Vec3& wa = a.pair_history.warm_start[i];
+        const Vec3& wb = b.pair_history.warm_start[j];
+        const bool same_frame = (i < fa.size() ? fa[i] : 0) == (j < fb.size() ? fb[j] : 0);
+        r.dwarm = std::max(r.dwarm, same_frame ? (wa - wb).norm() : wa.norm() + wb.norm());
+      }
       {
         // An absent gap (older file) is zero.
         const auto& ga = a.pair_history.gap_m;

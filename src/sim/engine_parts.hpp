@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "wearstep/contact/neighbour_list.hpp"
+#include "wearstep/contact/shape_contact.hpp"
 #include "wearstep/physics/contact_law.hpp"
 #include "wearstep/physics/contact_point.hpp"
 #include "wearstep/sim/blade_contact.hpp"
@@ -40,7 +41,8 @@ struct PairSlots {
   std::vector<Vec3> xi_m;
   std::vector<std::uint8_t> touching;
   std::vector<Dashpots> dashpots;
-  std::vector<Vec3> warm_start, warm_start_step;  // super-quadrics only (empty for spheres)
+  std::vector<WarmStart> warm_start;              // super-quadrics only (empty for spheres)
+  std::vector<Vec3> warm_start_step;              // super-quadrics only, in warm_start's frame
   std::vector<double> gap_m;                      // super-quadrics only
 
   std::size_t size() const { return list.size(); }
@@ -62,7 +64,8 @@ struct PairSlots {
  private:
   // The previous list during a rebuild, kept to reuse its storage.
   PairList spare_list_;
-  std::vector<Vec3> spare_xi_, spare_warm_, spare_warm_step_;
+  std::vector<Vec3> spare_xi_, spare_warm_step_;
+  std::vector<WarmStart> spare_warm_;
   std::vector<double> spare_gap_;
   std::vector<std::uint8_t> spare_touching_;
 };

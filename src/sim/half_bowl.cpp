@@ -102,6 +102,7 @@ HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m) {
     h2.id_b.push_back(b);
     h2.xi_m.push_back(H.xi_m[k]);
     h2.warm_start.push_back(k < H.warm_start.size() ? H.warm_start[k] : Vec3::Zero());
+    h2.warm_start_frame.push_back(k < H.warm_start_frame.size() ? H.warm_start_frame[k] : 0);
     h2.warm_start_step.push_back(k < H.warm_start_step.size() ? H.warm_start_step[k] : Vec3::Zero());
     h2.gap_m.push_back(k < H.gap_m.size() ? H.gap_m[k] : 0.0);
     h2.image.push_back(0);

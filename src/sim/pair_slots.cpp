@@ -23,7 +23,7 @@ void PairSlots::rebuild(const std::vector<Vec3>& x_m, const std::vector<double>&
   build_pair_list(x_m, radius_m, skin_m, list, half_bowl);
   const std::size_t m = list.size();
   xi_m.assign(m, Vec3::Zero());
-  warm_start.assign(shapes ? m : 0, Vec3::Zero());
+  warm_start.assign(shapes ? m : 0, WarmStart{});
   warm_start_step.assign(shapes ? m : 0, Vec3::Zero());
   gap_m.assign(shapes ? m : 0, 0.0);
   touching.assign(m, 0);
@@ -74,7 +74,10 @@ void PairSlots::load(const PairHistory& H, bool half_bowl, bool shapes) {
                   (img ? " (image)" : "") + " does not match particles in range: the checkpoint is inconsistent");
     }
     xi_m[k] = H.xi_m[h];
-    if (shapes && h < H.warm_start.size()) warm_start[k] = H.warm_start[h];
+    if (shapes && h < H.warm_start.size())
+      warm_start[k] = WarmStart{H.warm_start[h], h < H.warm_start_frame.size()
+                                                     ? static_cast<WarmStartFrame>(H.warm_start_frame[h])
+                                                     : WarmStartFrame::body_a};
     if (shapes && h < H.warm_start_step.size()) warm_start_step[k] = H.warm_start_step[h];
     if (shapes && h < H.gap_m.size()) gap_m[k] = H.gap_m[h];
     // Super-quadric rows may be near pairs kept only for their warm start (no spring).
@@ -85,12 +88,13 @@ void PairSlots::load(const PairHistory& H, bool half_bowl, bool shapes) {
 void PairSlots::store(PairHistory& H, bool shapes) const {
   H = PairHistory{};
   for (std::size_t k = 0; k < list.size(); ++k) {
-    const Vec3 warm = shapes ? warm_start[k] : Vec3::Zero();
-    if (!touching[k] && warm.squaredNorm() == 0.0) continue;
+    const WarmStart warm = shapes ? warm_start[k] : WarmStart{};
+    if (!touching[k] && warm.empty()) continue;
     H.id_a.push_back(list.i[k]);
     H.id_b.push_back(list.j[k]);
     H.xi_m.push_back(xi_m[k]);
-    H.warm_start.push_back(warm);
+    H.warm_start.push_back(warm.normal);
+    H.warm_start_frame.push_back(static_cast<std::int32_t>(warm.frame));
     H.warm_start_step.push_back(shapes ? warm_start_step[k] : Vec3::Zero());
     H.gap_m.push_back(shapes ? gap_m[k] : 0.0);
     H.image.push_back(list.image[k]);

@@ -142,7 +142,7 @@ void SuperquadricEngine::pair_forces() {
       if (!(d.squaredNorm() < r_sum * r_sum)) {
         if (pairs_.touching[k]) deactivate_pair(k);
         if (pairs_.gap_m[k] != 0.0) pairs_.gap_m[k] = 0.0;  // (written only when set: most pairs stay apart)
-        if (pairs_.warm_start[k].squaredNorm() != 0.0) pairs_.warm_start[k].setZero();
+        if (!pairs_.warm_start[k].empty()) pairs_.warm_start[k] = WarmStart{};
         if (pairs_.warm_start_step[k].squaredNorm() != 0.0) pairs_.warm_start_step[k].setZero();
         continue;
       }
@@ -162,11 +162,11 @@ void SuperquadricEngine::pair_forces() {
       }
       // A pair that touched at the last two steps starts where its normal is heading
       // (extrapolated_warm_start); the step is zero otherwise.
-      const Vec3 last = pairs_.warm_start[k];
-      const Vec3 start = extrapolated_warm_start(last, pairs_.warm_start_step[k]);
+      const WarmStart last = pairs_.warm_start[k];
+      const WarmStart start = extrapolated_warm_start(last, pairs_.warm_start_step[k]);
       const bool active = pairs_.touching[k] != 0;
       const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_[b], opts,
-                                                       last.squaredNorm() > 0.0 ? &start : nullptr, &cc);
+                                                       last.empty() ? nullptr : &start, &cc);
       pairs_.warm_start[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (c.touching && active)
         pairs_.warm_start_step[k] = warm_start_step(last, c.warm_start);

@@ -604,15 +604,16 @@ TEST_CASE("extrapolated warm starts: a pair turning steadily is found at the sta
       }
       const Quat turn(Eigen::AngleAxisd(2e-4, random_unit(rng)));
       const Vec3 slide = 1e-5 * u.cross(random_unit(rng)).normalized();
-      Vec3 warm_plain = Vec3::Zero(), warm = Vec3::Zero(), step = Vec3::Zero();
+      WarmStart warm_plain, warm;
+      Vec3 step = Vec3::Zero();
       for (int k = 0; k < 30; ++k) {
         qA = (turn * qA).normalized();
         xA += slide;
         const ShapeContact cp = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB, run,
-                                                          warm_plain.squaredNorm() > 0.0 ? &warm_plain : nullptr);
-        const Vec3 start = extrapolated_warm_start(warm, step);
+                                                          warm_plain.empty() ? nullptr : &warm_plain);
+        const WarmStart start = extrapolated_warm_start(warm, step);
         const ShapeContact ce = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB, run,
-                                                          warm.squaredNorm() > 0.0 ? &start : nullptr);
+                                                          warm.empty() ? nullptr : &start);
         const ShapeContact ct = superquadric_pair_contact(A, xA, qA, B, Vec3::Zero(), qB, tight, &ce.warm_start);
         REQUIRE(cp.touching);
         REQUIRE(ce.touching);
@@ -652,16 +653,49 @@ TEST_CASE("extrapolated warm starts: a pair turning steadily is found at the sta
 
 TEST_CASE("warm_start_step and same_warm_start_frame: zero across frames and without a warm start", "[superquadric]") {
   const Vec3 a(0.6, 0.8, 0.0), a2(0.6, 0.79, 0.01);
-  CHECK((warm_start_step(a, a2) - (a2 - a)).norm() == 0.0);
-  CHECK(warm_start_step(Vec3::Zero(), a2) == Vec3::Zero());
-  CHECK(warm_start_step(a, Vec3::Zero()) == Vec3::Zero());
-  CHECK(warm_start_step(a, 2.0 * a2) == Vec3::Zero());  // A's frame, then B's (length 2)
-  CHECK((warm_start_step(2.0 * a, 2.0 * a2) - 2.0 * (a2 - a)).norm() < 1e-15);
-  CHECK(extrapolated_warm_start(a2, warm_start_step(a, a2)) == a2 + (a2 - a));
-  CHECK(same_warm_start_frame(a, a2));
-  CHECK(same_warm_start_frame(2.0 * a, 2.0 * a2));
-  CHECK(!same_warm_start_frame(a, 2.0 * a2));
-  CHECK(!same_warm_start_frame(Vec3::Zero(), a2));
+  const WarmStart in_a{a, WarmStartFrame::body_a}, in_a2{a2, WarmStartFrame::body_a};
+  const WarmStart in_b{a, WarmStartFrame::body_b}, in_b2{a2, WarmStartFrame::body_b};
+  CHECK((warm_start_step(in_a, in_a2) - (a2 - a)).norm() == 0.0);
+  CHECK((warm_start_step(in_b, in_b2) - (a2 - a)).norm() == 0.0);
+  CHECK(warm_start_step(WarmStart{}, in_a2) == Vec3::Zero());
+  CHECK(warm_start_step(in_a, WarmStart{}) == Vec3::Zero());
+  CHECK(warm_start_step(in_a, in_b2) == Vec3::Zero());  // A's frame, then B's
+  CHECK(warm_start_step(in_b, in_a2) == Vec3::Zero());
+  const WarmStart next = extrapolated_warm_start(in_b2, warm_start_step(in_b, in_b2));
+  CHECK(next.normal == a2 + (a2 - a));
+  CHECK(next.frame == WarmStartFrame::body_b);
+  CHECK(same_warm_start_frame(in_a, in_a2));
+  CHECK(same_warm_start_frame(in_b, in_b2));
+  CHECK(!same_warm_start_frame(in_a, in_b2));
+  CHECK(!same_warm_start_frame(WarmStart{}, in_a2));
+  CHECK(WarmStart{}.empty());
+  CHECK(!in_b.empty());
+}
+
+TEST_CASE("a pair's warm start is kept in the flatter body's frame, unit length", "[superquadric]") {
+  // A rounded particle resting on the middle of a blocky one's flat face: the normal follows the
+  // face, so it is kept in the blocky body's frame, whichever of the two is A.
+  const SuperQuadric blocky{2.0, 1.5, 0.6, 8.0}, round{0.5, 0.5, 0.5, 2.0};
+  const Quat q_blocky(Eigen::AngleAxisd(0.3, Vec3(0.2, -0.4, 1.0).normalized()));
+  const Quat q_round(Eigen::AngleAxisd(1.1, Vec3(1.0, 0.5, 0.0).normalized()));
+  const Vec3 up = q_blocky * Vec3::UnitZ();
+  const Vec3 x_round = 1.09 * up;  // 0.01 into the face
+  const ShapeContact on_b = superquadric_pair_contact(round, x_round, q_round, blocky, Vec3::Zero(), q_blocky);
+  const ShapeContact on_a = superquadric_pair_contact(blocky, Vec3::Zero(), q_blocky, round, x_round, q_round);
+  REQUIRE(on_b.touching);
+  REQUIRE(on_a.touching);
+  CHECK(on_b.warm_start.frame == WarmStartFrame::body_b);
+  CHECK(on_a.warm_start.frame == WarmStartFrame::body_a);
+  // In the blocky body's frame the normal is its face normal (+z from B to A in the first
+  // call, -z in the second), unit length.
+  CHECK((on_b.warm_start.normal - Vec3::UnitZ()).norm() < 1e-9);
+  CHECK((on_a.warm_start.normal + Vec3::UnitZ()).norm() < 1e-9);
+  CHECK(std::abs(on_b.warm_start.normal.norm() - 1.0) < 1e-14);
+  // Searched again from the warm start in its frame, the same contact at once.
+  const ShapeContact again = superquadric_pair_contact(round, x_round, q_round, blocky, Vec3::Zero(), q_blocky, {},
+                                                       &on_b.warm_start);
+  CHECK(std::abs(again.overlap_m - on_b.overlap_m) < 1e-12);
+  CHECK(again.iterations <= 1);
 }
 
 TEST_CASE("sliding in tiny steps gives continuous overlap and normal", "[superquadric]") {
@@ -694,7 +728,7 @@ TEST_CASE("sliding in tiny steps gives continuous overlap and normal", "[superqu
     return Vec3(x, 0.2 * x, (1 - t) * zs[k] + t * zs[k + 1]);
   };
   const double step = 1e-4;
-  Vec3 warm = Vec3::Zero();
+  WarmStart warm;
   ShapeContact prev;
   Vec3 x_prev = Vec3::Zero();
   bool have_prev = false;

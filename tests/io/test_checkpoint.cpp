@@ -96,7 +96,8 @@ State make_state(std::uint64_t seed) {
   s.pair_history.id_a = {0, 0, 2};
   s.pair_history.id_b = {1, 4, 3};
   s.pair_history.xi_m = {vec(), vec(), vec()};
-  s.pair_history.warm_start = {vec(), Vec3::Zero(), vec()};
+  s.pair_history.warm_start = {vec().normalized(), Vec3::Zero(), vec().normalized()};
+  s.pair_history.warm_start_frame = {1, 0, 0};
   s.pair_history.warm_start_step = {1e-4 * vec(), Vec3::Zero(), Vec3::Zero()};
   s.contact_stats = wearstep::ContactStats{12345, 678, 9012, 34, 5, 1.5e-9};
 
@@ -201,6 +202,7 @@ void require_same(const State& a, const State& b) {
   CHECK(same(a.particles.shape, b.particles.shape));
   CHECK(same(a.particles.orientation, b.particles.orientation));
   CHECK(same(a.pair_history.warm_start, b.pair_history.warm_start));
+  CHECK(same(a.pair_history.warm_start_frame, b.pair_history.warm_start_frame));
   CHECK(same(a.pair_history.warm_start_step, b.pair_history.warm_start_step));
   CHECK(a.contact_stats.evaluated == b.contact_stats.evaluated);
   CHECK(a.contact_stats.failures == b.contact_stats.failures);
@@ -339,7 +341,7 @@ TEST_CASE("content hash sees every trajectory field and ignores provenance", "[c
 
   SECTION("one ulp in one coordinate changes it, as does any other field") {
     const auto ulp = [](double& x) { x = std::nextafter(x, std::numeric_limits<double>::infinity()); };
-    std::vector<State> variants(13, base);
+    std::vector<State> variants(14, base);
     ulp(variants[0].particles.x_m[2].y());
     variants[1].case_text += " ";
     variants[2].clock.rng_state ^= 1;
@@ -353,6 +355,7 @@ TEST_CASE("content hash sees every trajectory field and ignores provenance", "[c
     variants[10].wall_history.xi_m[3].z() *= 2.0;
     ulp(variants[11].blade.angle_rad);
     ulp(variants[12].pair_history.warm_start_step[0].x());
+    variants[13].pair_history.warm_start_frame[2] = 1;  // the same normal, kept in the other body's frame
     std::set<std::string> hashes{h0};
     for (std::size_t k = 0; k < variants.size(); ++k) {
       INFO("variant " << k);
@@ -568,11 +571,14 @@ TEST_CASE("foreign, newer and missing files are refused clearly", "[checkpoint]"
     State s = make_state(6);
     // A version 4 writer had no steps (all-zero optional data are left out of the content hash,
     // so the file's hash still holds without the dataset).
+    // nor frames (its warm starts in a's frame here: unit length).
     for (Vec3& w : s.pair_history.warm_start_step) w = Vec3::Zero();
+    for (std::int32_t& frame : s.pair_history.warm_start_frame) frame = 0;
     wearstep::write_checkpoint(path, s, false);
     {
       const H5Id f{H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
       REQUIRE(H5Ldelete(f.id, "/contacts/pair/warm_step", H5P_DEFAULT) >= 0);
+      REQUIRE(H5Ldelete(f.id, "/contacts/pair/warm_start_frame", H5P_DEFAULT) >= 0);
       const H5Id a{H5Aopen(f.id, "format_version", H5P_DEFAULT), H5Aclose};
       const int v4 = 4;
       REQUIRE(H5Awrite(a.id, H5T_NATIVE_INT, &v4) >= 0);
@@ -581,6 +587,39 @@ TEST_CASE("foreign, newer and missing files are refused clearly", "[checkpoint]"
     REQUIRE(back.pair_history.warm_start_step.size() == s.pair_history.size());
     for (const Vec3& w : back.pair_history.warm_start_step) CHECK(w == Vec3::Zero());
     CHECK(same(back.pair_history.warm_start, s.pair_history.warm_start));
+  }
+  SECTION("a version 5 file: warm starts in b's frame marked by length 2, read as unit and frame 1") {
+    const std::string path = dir.file("v5.h5");
+    State s = make_state(6);
+    // As a version 5 writer stored this state: no frame dataset, b's frame as length 2, the step
+    // at the same scale (its content hash covered these numbers).
+    State v5 = s;
+    v5.pair_history.warm_start_frame.assign(v5.pair_history.size(), 0);
+    for (std::size_t k = 0; k < s.pair_history.size(); ++k) {
+      if (s.pair_history.warm_start_frame[k] != 1) continue;
+      v5.pair_history.warm_start[k] *= 2.0;
+      v5.pair_history.warm_start_step[k] *= 2.0;
+    }
+    wearstep::write_checkpoint(path, v5, false);
+    {
+      const H5Id f{H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+      REQUIRE(H5Lexists(f.id, "/contacts/pair/warm_start_frame", H5P_DEFAULT) > 0);
+      REQUIRE(H5Ldelete(f.id, "/contacts/pair/warm_start_frame", H5P_DEFAULT) >= 0);
+      const H5Id a{H5Aopen(f.id, "format_version", H5P_DEFAULT), H5Aclose};
+      const int v = 5;
+      REQUIRE(H5Awrite(a.id, H5T_NATIVE_INT, &v) >= 0);
+    }
+    const State back = wearstep::read_checkpoint(path);
+    CHECK(same(back.pair_history.warm_start, s.pair_history.warm_start));
+    CHECK(same(back.pair_history.warm_start_step, s.pair_history.warm_start_step));
+    CHECK(same(back.pair_history.warm_start_frame, s.pair_history.warm_start_frame));
+  }
+  SECTION("a warm-start frame other than 0 or 1") {
+    const std::string path = dir.file("frame.h5");
+    State s = make_state(6);
+    s.pair_history.warm_start_frame[1] = 2;
+    const std::string msg = message_of<wearstep::Error>([&] { wearstep::write_checkpoint(path, s, false); });
+    CHECK_THAT(msg, Contains("/contacts/pair/warm_start_frame row 1 is 2, not 0 or 1"));
   }
   SECTION("a nonexistent path") {
     const std::string path = dir.file("absent.h5");

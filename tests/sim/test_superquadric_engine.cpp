@@ -201,6 +201,7 @@ TEST_CASE("super-quadric runs: same bits for any thread count and any split, cou
   CHECK(state_content_hash(t1) == state_content_hash(rest));
   CHECK(t1.particles.orientation == rest.particles.orientation);
   CHECK(t1.pair_history.warm_start == rest.pair_history.warm_start);
+  CHECK(t1.pair_history.warm_start_frame == rest.pair_history.warm_start_frame);
   CHECK(t1.pair_history.warm_start_step == rest.pair_history.warm_start_step);
   // Touching pairs carry the last change of their warm start (the next search starts from it).
   CHECK(std::count_if(t1.pair_history.warm_start_step.begin(), t1.pair_history.warm_start_step.end(),
@@ -238,6 +239,7 @@ TEST_CASE("init with a bounding-sphere settle gives the same bits with 1 or 2 th
   CHECK(a.particles.x_m == b.particles.x_m);
   CHECK(a.particles.orientation == b.particles.orientation);
   CHECK(a.pair_history.warm_start == b.pair_history.warm_start);
+  CHECK(a.pair_history.warm_start_frame == b.pair_history.warm_start_frame);
   CHECK(a.particles.shape[0][3] != 2.0);  // super-quadrics, not spheres
   // The comparison sees a different state: another seed.
   REQUIRE(run_cli(base + " -o " + scratch("sq-proxy-seed2.h5") + " --threads 1 --set init.seed=2").exit_code == 0);

@@ -12,10 +12,26 @@
 // deepest points pA (of A, in -n) and pB (of B, in +n) satisfy pB - pA = delta n; the contact point
 // is their midpoint. For spheres this is r_A + r_B - |x_A - x_B|, the centre line and the point in
 // the middle of the overlap, as in sphere_contact_point.
+#include <cstdint>
+
 #include "wearstep/core/contact_counters.hpp"
 #include "wearstep/core/types.hpp"
 
 namespace wearstep {
+
+// Which body's frame a pair's warm start is kept in: the frame of the body whose face the
+// contact normal follows (contact/superquadric_pair.hpp). Contacts with a wall or a triangle
+// keep theirs in the particle's frame (body_a).
+enum class WarmStartFrame : std::int32_t { body_a = 0, body_b = 1 };
+
+// Where the next search of a contact starts: the last contact normal, unit, in the body frame
+// named by `frame`; a zero normal means no warm start.
+struct WarmStart {
+  Vec3 normal = Vec3::Zero();
+  WarmStartFrame frame = WarmStartFrame::body_a;
+  bool empty() const { return !(normal.squaredNorm() > 0.0); }
+  bool operator==(const WarmStart&) const = default;
+};
 
 struct ShapeContact {
   bool touching = false;
@@ -26,10 +42,10 @@ struct ShapeContact {
   bool used_fallback = false;
   bool failed = false;           // neither method met its tolerance; the best answer found is returned
   double residual = 0.0;         // estimated overlap error / L (Newton decrement, or EPA support gap)
-  // Where the next search of this pair starts; pass it back next step (zero: none). The normal in
-  // the frame of the flatter of the two bodies at the contact (the one whose face the normal
-  // follows): unit length in A's body frame, length 2 in B's (pairs only; other contacts: A's).
-  Vec3 warm_start = Vec3::Zero();
+  // Where the next search of this pair starts; pass it back next step (empty: none). Pairs keep
+  // it in the frame of the flatter of the two bodies at the contact (the one whose face the
+  // normal follows); other contacts in the particle's.
+  WarmStart warm_start;
 };
 
 struct ShapeContactOptions {

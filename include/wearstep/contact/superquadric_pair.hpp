@@ -35,7 +35,7 @@ namespace wearstep {
 // counters, if given, records the call when it reaches the narrow phase.
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, const Quat& qA,
                                        const SuperQuadric& B, const Vec3& xB_m, const Quat& qB,
-                                       const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
+                                       const ShapeContactOptions& options = {}, const WarmStart* warm_start = nullptr,
                                        ContactCounters* counters = nullptr);
 // The same with the orientations as rotation matrices (body to world, orthonormal), for callers
 // that keep them per particle.
@@ -44,7 +44,7 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
 // contact found is the same; a separation is then proven by Newton instead of the boxes.
 ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, const Eigen::Matrix3d& RA,
                                        const SuperQuadric& B, const Vec3& xB_m, const Eigen::Matrix3d& RB,
-                                       const ShapeContactOptions& options = {}, const Vec3* warm_start = nullptr,
+                                       const ShapeContactOptions& options = {}, const WarmStart* warm_start = nullptr,
                                        ContactCounters* counters = nullptr);
 
 // Warm starts over two steps. A touching pair's normal turns smoothly from step to step, so the
@@ -52,15 +52,17 @@ ShapeContact superquadric_pair_contact(const SuperQuadric& A, const Vec3& xA_m, 
 // is kept in) starts the search within about the square of the change of the minimum, and Newton
 // often stops at the start (docs/decisions.md has the iteration counts). The result is the same
 // minimum to the tolerance.
-// warm_start_step: the change from the warm start `before` to the next step's `after`; zero if
-// either is zero or they are kept in different frames (the length-2 mark of B's frame).
-Vec3 warm_start_step(const Vec3& before, const Vec3& after);
-// True when two non-zero warm starts are kept in the same body's frame (both A's or both B's).
-inline bool same_warm_start_frame(const Vec3& a, const Vec3& b) {
-  return a.squaredNorm() > 0.0 && b.squaredNorm() > 0.0 && (a.squaredNorm() > 2.0) == (b.squaredNorm() > 2.0);
+// warm_start_step: the change of the warm start's normal from `before` to the next step's
+// `after`, in their frame; zero if either is empty or they are kept in different frames.
+Vec3 warm_start_step(const WarmStart& before, const WarmStart& after);
+// True when two warm starts are both set and kept in the same body's frame.
+inline bool same_warm_start_frame(const WarmStart& a, const WarmStart& b) {
+  return !a.empty() && !b.empty() && a.frame == b.frame;
 }
-// The start of the next search: warm + step (the search normalises it; the frame mark is kept,
-// since a step is far shorter than the warm start).
-inline Vec3 extrapolated_warm_start(const Vec3& warm, const Vec3& step) { return warm + step; }
+// The start of the next search: the normal moved on by its last step, in the same frame (the
+// search normalises it).
+inline WarmStart extrapolated_warm_start(const WarmStart& warm, const Vec3& step) {
+  return WarmStart{warm.normal + step, warm.frame};
+}
 
 }  // namespace wearstep

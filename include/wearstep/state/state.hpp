@@ -50,12 +50,16 @@ inline Quat particle_orientation(const ParticleArrays& p, std::size_t i) {
 struct PairHistory {
   std::vector<std::int64_t> id_a, id_b;
   std::vector<Vec3> xi_m;              // tangential spring displacement, bowl frame (at particle a)
-  // Super-quadric pairs: the contact normal of the last step in a's body frame, the warm start
-  // of the next contact search (zero for spheres). Part of the state: a restart must search
-  // from the same start to land on the same bits.
+  // Super-quadric pairs: the contact normal of the last step (unit) in the body frame named by
+  // warm_start_frame, the warm start of the next contact search (zero for spheres and when
+  // there is none). Part of the state: a restart must search from the same start to land on the
+  // same bits.
   std::vector<Vec3> warm_start;
+  // The body whose frame warm_start (and warm_start_step) is kept in: 0 particle a, 1 particle b
+  // (WarmStartFrame, contact/shape_contact.hpp).
+  std::vector<std::int32_t> warm_start_frame;
   // Super-quadric pairs that touched at the last two steps: the change of warm_start over the
-  // last step (warm_start_step, contact/superquadric_contact.hpp), from which the next search
+  // last step in the same frame (warm_start_step, contact/superquadric_pair.hpp), from which the next search
   // starts further on; zero otherwise. Part of the state for the same reason as warm_start.
   std::vector<Vec3> warm_start_step;
   // Super-quadric pairs: a certified lower bound of their separation (m; 0 when touching or
