@@ -62,6 +62,7 @@ if(WEARSTEP_BUILD_BENCH)
   # Cost of one pair search on synthetic touching pairs, cold and warm-started (no checkpoint).
   add_executable(wearstep_sq_pair_timing bench/sq_pair_timing.cpp)
   target_link_libraries(wearstep_sq_pair_timing PRIVATE wearstep_engine wearstep_warnings)
+  target_include_directories(wearstep_sq_pair_timing PRIVATE tests/support)
 endif()
 
 if(WEARSTEP_BUILD_TESTS)

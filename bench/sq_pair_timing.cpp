@@ -15,30 +15,16 @@
 #include <string>
 #include <vector>
 
+#include "superquadric_fixtures.hpp"  // tests/support: random orientations and the Pair record
 #include "wearstep/contact/superquadric_contact.hpp"
 #include "wearstep/shape/superquadric.hpp"
 
 using namespace wearstep;
+using wearstep::sq_test::Pair;
+using wearstep::sq_test::random_quat;
+using wearstep::sq_test::random_unit;
 
 namespace {
-
-Quat random_quat(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  Quat q(g(rng), g(rng), g(rng), g(rng));
-  q.normalize();
-  return q;
-}
-
-Vec3 random_unit(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  return Vec3(g(rng), g(rng), g(rng)).normalized();
-}
-
-struct Pair {
-  SuperQuadric A, B;
-  Vec3 xA, xB;
-  Quat qA, qB;
-};
 
 void time_set(std::mt19937_64& rng, int n, double m, double aspect) {
   std::vector<Pair> ps(static_cast<std::size_t>(n));
