@@ -104,7 +104,7 @@ int cmd_fork(const std::vector<std::string>& args) {
         throw Error("--set bowl.symmetry=half: the window in progress (" +
                     std::to_string(100.0 * s.clock.window_steps_done / s.clock.window_steps_total) +
                     "% done) tallies the whole blade; fork from a checkpoint at the end of a window");
-      const HalfBowlReport r = convert_to_half_bowl(s, 0.5 * after.bowl.diameter_m);
+      const HalfBowlReport r = convert_to_half_bowl(s, 0.5 * after.bowl.diameter_m, after.particles.superquadric());
       conversion = "; half bowl: " + std::to_string(r.kept) + " particles kept, " + std::to_string(r.dropped_other_half) +
                    " of y < 0 dropped, " + std::to_string(r.moved_overlap) +
                    " moved from the seam to above the bed (a mirror overlapped them)";

@@ -222,10 +222,6 @@ void check_consistency(const Case& c, const std::string& where) {
   ordered(p.blockiness_min, p.blockiness_max, "particles.blockiness_min", "particles.blockiness_max");
   ordered(p.aspect_b_min, p.aspect_b_max, "particles.aspect_b_min", "particles.aspect_b_max");
   ordered(p.aspect_c_min, p.aspect_c_max, "particles.aspect_c_min", "particles.aspect_c_max");
-  if (c.bowl.half() && p.superquadric()) {
-    refuse(where + ": bowl.symmetry = half is implemented for spheres only (particles.shape = superquadric): "
-           "use bowl.symmetry = full");
-  }
   if (c.bowl.half() && p.count < 2) {
     refuse(where + ": bowl.symmetry = half simulates half of particles.count = " + std::to_string(p.count) +
            ": at least 2 are needed");

@@ -160,6 +160,13 @@ class EngineBase {
   void reduce_blade_tally(const std::vector<std::vector<std::int32_t>>* hit_order);
   // The health check (speed limit) and the step count.
   void finish_step(double max_speed2);
+  // Half bowl: the particles that left y >= 0 re-enter by the half turn about z, with their
+  // records, springs, blade slots and pair entries (seam_wrap.cpp); marks them in wrapped_.
+  void wrap_across_seam();
+  // An engine's own records of particle p at the crossing (after the shared ones are turned).
+  virtual void turn_own_records(std::size_t /*p*/) {}
+  // An engine's own pair records where two entries of a pair swap at a crossing.
+  virtual void swap_own_pair_records(std::size_t /*k*/, std::size_t /*k2*/) {}
 
   const Scene& scene_;
   State& s_;
@@ -170,6 +177,7 @@ class EngineBase {
   std::vector<Kinematics> kin_;
   WallSprings walls_;
   BladeSlots blade_;
+  std::vector<std::uint8_t> wrapped_;  // half bowl: crossed the seam in this step's drift
   double blade_torque_N_m_ = 0.0;
   EngineCounters counters_;
 };

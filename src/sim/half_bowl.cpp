@@ -5,21 +5,36 @@
 #include <vector>
 
 #include "wearstep/contact/neighbour_list.hpp"
+#include "wearstep/contact/superquadric_pair.hpp"
 #include "wearstep/core/error.hpp"
 
 namespace wearstep {
+namespace {
 
-HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m) {
+// How deep particle a overlaps particle b, or b's image across the seam (negative or zero: apart).
+// Spheres by their radii; super-quadrics by their shapes (the bounding spheres of two
+// super-quadrics overlap far more often and more deeply than the shapes).
+double pair_overlap_m(const ParticleArrays& P, std::size_t a, std::size_t b, bool image, bool superquadric) {
+  const Vec3 xb = image ? half_turn(P.x_m[b]) : P.x_m[b];
+  if (!superquadric) return P.radius_m[a] + P.radius_m[b] - (P.x_m[a] - xb).norm();
+  const Quat qb = image ? Quat(0.0, 0.0, 0.0, 1.0) * particle_orientation(P, b) : particle_orientation(P, b);
+  const ShapeContact c = superquadric_pair_contact(particle_shape(P, a), P.x_m[a], particle_orientation(P, a),
+                                                   particle_shape(P, b), xb, qb);
+  return c.touching ? c.overlap_m : 0.0;
+}
+
+}  // namespace
+
+HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m, bool superquadric) {
   ParticleArrays& P = s.particles;
   const std::size_t n = P.size();
   HalfBowlReport report;
   // The deepest overlap of the full state: the seam's mirrors may overlap no more than that.
   PairList list;
   build_pair_list(P.x_m, P.radius_m, 0.0, list);
-  for (std::size_t k = 0; k < list.size(); ++k) {
-    const double gap = (P.x_m[list.i[k]] - P.x_m[list.j[k]]).norm() - P.radius_m[list.i[k]] - P.radius_m[list.j[k]];
-    report.overlap_limit_m = std::max(report.overlap_limit_m, -gap);
-  }
+  for (std::size_t k = 0; k < list.size(); ++k)
+    report.overlap_limit_m =
+        std::max(report.overlap_limit_m, pair_overlap_m(P, list.i[k], list.j[k], false, superquadric));
   std::vector<std::uint8_t> keep(n, 0), moved(n, 0);
   for (std::size_t p = 0; p < n; ++p) keep[p] = P.x_m[p].y() >= 0.0 ? 1 : 0;
   report.dropped_other_half = n - static_cast<std::size_t>(std::count(keep.begin(), keep.end(), 1));
@@ -40,8 +55,7 @@ HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m) {
       if (!list.image[k]) continue;
       const std::size_t a = from[list.i[k]], b = from[list.j[k]];
       if (moved[a] || moved[b]) continue;
-      const double gap = (P.x_m[a] - half_turn(P.x_m[b])).norm() - P.radius_m[a] - P.radius_m[b];
-      if (-gap > report.overlap_limit_m) {
+      if (pair_overlap_m(P, a, b, true, superquadric) > report.overlap_limit_m) {
         moved[b] = 1;
         ++report.moved_overlap;
       }

@@ -30,7 +30,6 @@ class SphereEngine final : public EngineBase {
   // state); returns the largest squared displacement since the last rebuild, and says whether
   // a particle left y >= 0.
   double drift_all(bool write_positions, bool* crossed_seam);
-  void wrap_across_seam();         // half bowl: particles that left y >= 0 re-enter by the half turn
 
   // Parts of the walk.
   struct PairEval {  // one pair's contributions on a and on b
@@ -64,7 +63,6 @@ class SphereEngine final : public EngineBase {
   };
   std::vector<ForceSum> sum_;
   SphereRanges ranges_;
-  std::vector<std::uint8_t> wrapped_;  // half bowl: crossed the seam in this step's drift
   // Full bowl: the next step's drift is done (into kin_ and sum_; the state keeps the
   // end-of-step positions), with this largest squared displacement since the rebuild.
   double walk_max_disp2_ = 0.0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include <omp.h>
 
@@ -13,7 +14,6 @@
 namespace wearstep::engine {
 
 SuperquadricEngine::SuperquadricEngine(const Scene& scene, State& state) : EngineBase(scene, state) {
-  if (scene.half_bowl) throw Error("the half bowl (bowl.symmetry = half) is implemented for spheres only");
   const auto& P = s_.particles;
   f_new_.assign(n_, Vec3::Zero());
   t_new_.assign(n_, Vec3::Zero());
@@ -37,6 +37,7 @@ SuperquadricEngine::SuperquadricEngine(const Scene& scene, State& state) : Engin
 
 void SuperquadricEngine::time_step(double blade_angle_after_rad) {
   const double max_disp2 = drift_phase();
+  if (scene_.half_bowl) wrap_across_seam();
   s_.blade.angle_rad = blade_angle_after_rad;
   if (4.0 * max_disp2 > scene_.skin_m * scene_.skin_m) rebuild_neighbours();
   pair_forces();
@@ -132,7 +133,19 @@ void SuperquadricEngine::pair_forces() {
       }
       const std::int32_t a = pairs_.list.i[k], b = pairs_.list.j[k];
       const Kinematics& ka = kin_[static_cast<std::size_t>(a)];
-      const Kinematics& kb = kin_[static_cast<std::size_t>(b)];
+      // Half bowl: a pair with b's image takes b turned by the half turn (position, velocities,
+      // orientation); b's body frame, and so the pair's warm start, turns with it.
+      const bool image = scene_.half_bowl && pairs_.list.image[k] != 0;
+      Kinematics kb_image;
+      Eigen::Matrix3d rot_b_image;
+      if (image) {
+        const Kinematics& B = kin_[static_cast<std::size_t>(b)];
+        kb_image = Kinematics{half_turn(B.x_m), B.radius_m, half_turn(B.v_pred_m_s), half_turn(B.w_pred_rad_s),
+                              half_turn(B.v_half_m_s), half_turn(B.w_half_rad_s)};
+        rot_b_image = half_turn_rotation(rot_[b]);
+      }
+      const Kinematics& kb = image ? kb_image : kin_[static_cast<std::size_t>(b)];
+      const Eigen::Matrix3d& rot_b = image ? rot_b_image : rot_[b];
       const Vec3 d = ka.x_m - kb.x_m;
       const double r_sum = ka.radius_m + kb.radius_m;  // bounding spheres
       // Warm starts are kept exactly while the bounding spheres overlap (touching or not: a
@@ -153,8 +166,9 @@ void SuperquadricEngine::pair_forces() {
       if (pairs_.gap_m[k] > 0.0) {
         const Motion& ma = motion_[static_cast<std::size_t>(a)];
         const Motion& mb = motion_[static_cast<std::size_t>(b)];
+        const Vec3 drift_b = image ? half_turn(mb.drift_m) : mb.drift_m;
         const double motion =
-            ((ma.drift_m - mb.drift_m).norm() + ka.radius_m * ma.turn_rad + kb.radius_m * mb.turn_rad) * (1.0 + 1e-9);
+            ((ma.drift_m - drift_b).norm() + ka.radius_m * ma.turn_rad + kb.radius_m * mb.turn_rad) * (1.0 + 1e-9);
         if (pairs_.gap_m[k] > motion) {
           pairs_.gap_m[k] -= motion;
           continue;
@@ -165,7 +179,7 @@ void SuperquadricEngine::pair_forces() {
       const WarmStart last = pairs_.warm_start[k];
       const WarmStart start = extrapolated_warm_start(last, pairs_.warm_start_step[k]);
       const bool active = pairs_.touching[k] != 0;
-      const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_[b], opts,
+      const ShapeContact c = superquadric_pair_contact(shape_[a], ka.x_m, rot_[a], shape_[b], kb.x_m, rot_b, opts,
                                                        last.empty() ? nullptr : &start, &cc);
       pairs_.warm_start[k] = c.warm_start;  // zero when the oriented boxes already separate them
       if (c.touching && active)
@@ -182,7 +196,7 @@ void SuperquadricEngine::pair_forces() {
       ++touching;
       max_overlap = std::max(max_overlap, c.overlap_m);
       // c.normal points from b towards a; the force acts at the midpoint of the deepest points.
-      apply_pair_law(k, a, b, c.overlap_m, c.normal, c.point_m - ka.x_m, c.point_m - kb.x_m);
+      apply_pair_law(k, a, b, image, c.overlap_m, c.normal, c.point_m - ka.x_m, c.point_m - kb.x_m, kb);
     }
   }
   counters_.pair_contacts += touching;
@@ -190,17 +204,42 @@ void SuperquadricEngine::pair_forces() {
 }
 
 
-inline void SuperquadricEngine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m,
-                                               const Vec3& n, const Vec3& arm_a, const Vec3& arm_b) {
+inline void SuperquadricEngine::apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, bool image,
+                                               double overlap_m, const Vec3& n, const Vec3& arm_a, const Vec3& arm_b,
+                                               const Kinematics& B) {
   const Kinematics& A = kin_[static_cast<std::size_t>(a)];
-  const Kinematics& B = kin_[static_cast<std::size_t>(b)];
   const ContactOutput out =
       engine::apply_pair_law(scene_.particle_law, scene_.dt_s, pairs_, k, overlap_m, n, arm_a, arm_b, A, B);
   const std::int32_t ei = incidence_.slot_i[k], ej = incidence_.slot_j[k];
+  const Vec3 reaction = -out.force_N;
   contribution_[ei] = Contribution{out.force_N, arm_a.cross(out.force_N)};
-  contribution_[ej] = Contribution{-out.force_N, arm_b.cross(Vec3(-out.force_N))};
   contribution_on_[ei] = 1;
-  contribution_on_[ej] = 1;
+  if (!image) {
+    contribution_[ej] = Contribution{reaction, arm_b.cross(reaction)};
+    contribution_on_[ej] = 1;
+  } else if (a != b) {
+    // The reaction on b's image, turned back to b. A particle touching its own image takes the
+    // force once (the full bowl gives the mirror the mirrored force, no second force on a).
+    contribution_[ej] = Contribution{half_turn(reaction), half_turn(arm_b.cross(reaction))};
+    contribution_on_[ej] = 1;
+  }
+}
+
+void SuperquadricEngine::turn_own_records(std::size_t p) {
+  auto& P = s_.particles;
+  P.v_m_s[p] = half_turn(P.v_m_s[p]);
+  P.omega_rad_s[p] = half_turn(P.omega_rad_s[p]);
+  // The half turn about z as a quaternion is (0, 0, 0, 1): its product permutes and negates the
+  // components, exactly. The spin in the body frame does not change.
+  q_[p] = Quat(0.0, 0.0, 0.0, 1.0) * q_[p];
+  rot_[p] = half_turn_rotation(rot_[p]);
+  P.orientation[p] = Vec4(q_[p].w(), q_[p].x(), q_[p].y(), q_[p].z());
+  motion_[p].drift_m = half_turn(motion_[p].drift_m);
+}
+
+void SuperquadricEngine::swap_own_pair_records(std::size_t k, std::size_t k2) {
+  std::swap(contribution_on_[incidence_.slot_i[k]], contribution_on_[incidence_.slot_i[k2]]);
+  std::swap(contribution_on_[incidence_.slot_j[k]], contribution_on_[incidence_.slot_j[k2]]);
 }
 
 void SuperquadricEngine::gather_pair_forces(std::size_t p, Vec3& f, Vec3& t) const {

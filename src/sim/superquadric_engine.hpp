@@ -30,11 +30,17 @@ class SuperquadricEngine final : public EngineBase {
   double kick_phase();    // second half kick of velocity and spin; returns the largest squared speed
   void after_rebuild() override;
   void merge_search_counters();
+  // Half bowl (seam_wrap.cpp does the shared part): the half-step velocity, spin, orientation and
+  // drift of a particle that crossed; the contribution marks of two swapped pair entries.
+  void turn_own_records(std::size_t p) override;
+  void swap_own_pair_records(std::size_t k, std::size_t k2) override;
 
   // Pair k = (a, b) touching with `overlap_m` along n (from b towards a), force at arms arm_a,
-  // arm_b from the centres: updates the spring and stores both contributions.
-  inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, double overlap_m, const Vec3& n,
-                             const Vec3& arm_a, const Vec3& arm_b);
+  // arm_b from the centres, B b's kinematics (or its image's): updates the spring and stores both
+  // contributions (an image pair's reaction turned back to b; none twice to a particle touching
+  // its own image).
+  inline void apply_pair_law(std::size_t k, std::int32_t a, std::int32_t b, bool image, double overlap_m,
+                             const Vec3& n, const Vec3& arm_a, const Vec3& arm_b, const Kinematics& B);
   inline void deactivate_pair(std::size_t k) {
     pairs_.drop_spring(k);
     contribution_on_[incidence_.slot_i[k]] = 0;

@@ -10,6 +10,7 @@
 #include "cli_fixture.hpp"
 #include "fixtures.hpp"
 #include "wearstep/contact/neighbour_list.hpp"
+#include "wearstep/contact/superquadric_pair.hpp"
 #include "wearstep/core/random.hpp"
 #include "wearstep/geometry/blade_mesh.hpp"
 #include "wearstep/io/case.hpp"
@@ -64,32 +65,53 @@ State mirror_full(const State& half, double swirl_rad_s) {
     P.x_m[q] = half_turn(P.x_m[p]);
     P.v_m_s[q] = half_turn(P.v_m_s[p]);
     P.omega_rad_s[q] = half_turn(P.omega_rad_s[p]);
+    const Quat turned = Quat(0.0, 0.0, 0.0, 1.0) * particle_orientation(P, p);
+    P.orientation[q] = Vec4(turned.w(), turned.x(), turned.y(), turned.z());
   }
   full.pair_history = PairHistory{};
   full.wall_history = WallHistory{};
   return full;
 }
 
-}  // namespace
+// Tiny case (`sets` on top), settled as a full bowl, cut to its half (convert_to_half_bowl),
+// mirrored back to a symmetric full bed. Both run `steps` steps (blade turning, particles
+// swirling across the seam); the half bowl must track the full run's particles (or their
+// mirrors, after a crossing), torque and per-triangle tallies to rounding growth.
+struct MirrorRun {
+  std::size_t particles = 0, image_contacts = 0, self_contacts = 0;
+  int crossed = 0;
+  double worst_position_m = 0.0, worst_turn_rad = 0.0;
+  double torque_full = 0.0, torque_half = 0.0, torque_step_diff = 0.0;
+  double energy_full_J = 0.0, energy_half_J = 0.0, triangle_diff_J = 0.0, triangle_max_J = 0.0;
+  bool all_in_half = true;
+};
 
-TEST_CASE("a half-bowl run follows the full run of a mirror-symmetric bed", "[half][physics]") {
-  // Tiny case, settled as a full bowl, cut to its half (convert_to_half_bowl), mirrored back to
-  // a symmetric full bed. Both run 4000 steps (blade turning, particles swirling across the
-  // seam); the half bowl must track the full run's particles (or their mirrors, after a
-  // crossing), torque and per-triangle tallies to rounding growth.
-  const Case full_case = read_case_file(source_path("tests/cases/tiny.ini"));
-  const Case half_case = read_case_file(source_path("tests/cases/tiny.ini"), {"bowl.symmetry=half"});
+MirrorRun run_mirrored(const std::vector<std::string>& sets, int steps, int meet_step_1, int meet_step_2) {
+  std::vector<std::string> half_sets = sets;
+  half_sets.push_back("bowl.symmetry=half");
+  const Case full_case = read_case_file(source_path("tests/cases/tiny.ini"), sets);
+  const Case half_case = read_case_file(source_path("tests/cases/tiny.ini"), half_sets);
+  const bool sq = full_case.particles.superquadric();
   InitReport rep;
   State base = initialize_state(full_case, case_to_ini(full_case), nullptr, rep);
-  convert_to_half_bowl(base, 0.5 * full_case.bowl.diameter_m);
+  convert_to_half_bowl(base, 0.5 * full_case.bowl.diameter_m, sq);
   // Above the bed, two particles that meet across the seam (A with B's mirror) and one that
-  // meets its own mirror on the axis.
+  // meets its own mirror on the axis: spheres, or blocky super-quadrics tilted off the axes.
   double z_top = 0.0;
   for (const Vec3& x : base.particles.x_m) z_top = std::max(z_top, x.z());
   const double z = z_top + 0.003, r = 0.00075;
-  add_sphere(base, Vec3(0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), r, 2500.0);
-  add_sphere(base, Vec3(-0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), r, 2500.0);
-  add_sphere(base, Vec3(0.0009, 0.0, z + 0.002), Vec3(-0.3, 0.0, 0.0), r, 2500.0);
+  const auto add = [&](const Vec3& x, const Vec3& v, double tilt_rad) {
+    if (sq) {
+      add_superquadric(base, SuperQuadric{r, 0.8 * r, 0.6 * r, 4.0}, x,
+                       Quat(Eigen::AngleAxisd(tilt_rad, Vec3(0.3, 1.0, 0.2).normalized())), 2500.0);
+      base.particles.v_m_s.back() = v;
+    } else {
+      add_sphere(base, x, v, r, 2500.0);
+    }
+  };
+  add(Vec3(0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), 0.4);
+  add(Vec3(-0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), 1.1);
+  add(Vec3(0.0009, 0.0, z + 0.002), Vec3(-0.3, 0.0, 0.0), 0.7);
   const State full0 = mirror_full(base, 60.0);
   State full = full0;
   State half = full0;
@@ -101,55 +123,86 @@ TEST_CASE("a half-bowl run follows the full run of a mirror-symmetric bed", "[ha
   const Scene full_scene = make_scene(full_case, full, dt);
   const Scene half_scene = make_scene(half_case, half, dt);
   REQUIRE(half_scene.half_bowl);
+  REQUIRE(half_scene.superquadric == sq);
   Engine ef(full_scene, full), eh(half_scene, half);
-  double angle = full.blade.angle_rad, torque_f = 0.0, torque_h = 0.0, torque_diff = 0.0;
-  std::size_t image_contacts = 0, self_contacts = 0;
-  for (int step = 0; step < 4000; ++step) {
+  MirrorRun out;
+  out.particles = m;
+  double angle = full.blade.angle_rad;
+  for (int step = 0; step < steps; ++step) {
     angle += full_scene.blade_omega_rad_s * dt;
     ef.time_step(angle);
     eh.time_step(angle);
-    if (step == 30 || step == 110) {  // A meets B's mirror, then the third its own
+    if (step == meet_step_1 || step == meet_step_2) {  // A meets B's mirror, then the third its own
       eh.store_histories();
       const PairHistory& H = half.pair_history;
       for (std::size_t k = 0; k < H.size(); ++k) {
-        image_contacts += static_cast<std::size_t>(H.image[k]);
-        self_contacts += H.image[k] && H.id_a[k] == H.id_b[k];
+        out.image_contacts += static_cast<std::size_t>(H.image[k]);
+        out.self_contacts += H.image[k] && H.id_a[k] == H.id_b[k] && H.xi_m[k].squaredNorm() > 0.0;
       }
     }
-    torque_f += ef.last_blade_torque_N_m();
-    torque_h += eh.last_blade_torque_N_m();
-    torque_diff = std::max(torque_diff, std::abs(ef.last_blade_torque_N_m() - eh.last_blade_torque_N_m()));
+    out.torque_full += ef.last_blade_torque_N_m();
+    out.torque_half += eh.last_blade_torque_N_m();
+    out.torque_step_diff = std::max(out.torque_step_diff, std::abs(ef.last_blade_torque_N_m() - eh.last_blade_torque_N_m()));
   }
-  double worst = 0.0;
-  int crossed = 0;
+  eh.store_histories();
+  ef.store_histories();
   for (std::size_t p = 0; p < m; ++p) {
     const Vec3& xh = half.particles.x_m[p];
     const double same = (xh - full.particles.x_m[p]).norm(), mirrored = (xh - full.particles.x_m[p + m]).norm();
-    crossed += mirrored < same;
-    worst = std::max(worst, std::min(same, mirrored));
-    CHECK(xh.y() >= 0.0);
+    const bool is_mirror = mirrored < same;
+    out.crossed += is_mirror;
+    out.worst_position_m = std::max(out.worst_position_m, std::min(same, mirrored));
+    // Super-quadrics' orientations too: the half's particle is the full one's, or its mirror's
+    // (the sphere engine does not integrate orientations: a sphere has none that matters).
+    if (sq) {
+      const Quat qh = particle_orientation(half.particles, p);
+      const Quat qf = particle_orientation(full.particles, is_mirror ? p + m : p);
+      out.worst_turn_rad = std::max(out.worst_turn_rad, qh.angularDistance(qf));
+    }
+    out.all_in_half = out.all_in_half && xh.y() >= 0.0;
   }
-  // Contacts across the seam (and with a particle's own mirror) were exercised and stored.
-  INFO("image contacts stored " << image_contacts << ", of them with the own mirror " << self_contacts);
-  CHECK(image_contacts >= 2);
-  CHECK(self_contacts >= 1);
-  double e_full = 0.0, e_half = 0.0, tri_diff = 0.0, tri_max = 0.0;
   for (std::size_t t = 0; t < full.tally.shear_energy_J.size(); ++t) {
-    e_full += full.tally.shear_energy_J[t];
-    e_half += half.tally.shear_energy_J[t];
-    tri_diff = std::max(tri_diff, std::abs(full.tally.shear_energy_J[t] - half.tally.shear_energy_J[t]));
-    tri_max = std::max(tri_max, full.tally.shear_energy_J[t]);
+    out.energy_full_J += full.tally.shear_energy_J[t];
+    out.energy_half_J += half.tally.shear_energy_J[t];
+    out.triangle_diff_J = std::max(out.triangle_diff_J, std::abs(full.tally.shear_energy_J[t] - half.tally.shear_energy_J[t]));
+    out.triangle_max_J = std::max(out.triangle_max_J, full.tally.shear_energy_J[t]);
   }
-  INFO(m << " particles in the half, " << crossed << " crossed the seam an odd number of times; worst position "
-         << worst << " m; torque " << torque_f << " vs " << torque_h << " (largest step difference " << torque_diff
-         << "); shear energy " << e_full << " vs " << e_half << " J, largest triangle difference " << tri_diff
-         << " of " << tri_max);
-  CHECK(crossed >= 3);
-  CHECK(worst < 1e-9);                                   // 1 nm after 4000 steps (rounding growth only)
-  CHECK(std::abs(torque_h - torque_f) <= 1e-6 * std::abs(torque_f));
-  REQUIRE(e_full > 0.0);
-  CHECK(std::abs(e_half - e_full) <= 1e-6 * e_full);
-  CHECK(tri_diff <= 1e-6 * tri_max);
+  return out;
+}
+
+void check_mirrored(const MirrorRun& r, double position_tol_m, double turn_tol_rad, double relative_tol) {
+  INFO(r.particles << " particles in the half, " << r.crossed << " crossed the seam an odd number of times; worst position "
+         << r.worst_position_m << " m, worst orientation " << r.worst_turn_rad << " rad; torque " << r.torque_full << " vs "
+         << r.torque_half << " (largest step difference " << r.torque_step_diff << "); shear energy " << r.energy_full_J
+         << " vs " << r.energy_half_J << " J, largest triangle difference " << r.triangle_diff_J << " of "
+         << r.triangle_max_J << "; image contacts stored " << r.image_contacts << ", of them with the own mirror "
+         << r.self_contacts);
+  CHECK(r.all_in_half);
+  // Contacts across the seam (and with a particle's own mirror) were exercised and stored.
+  CHECK(r.image_contacts >= 2);
+  CHECK(r.self_contacts >= 1);
+  CHECK(r.crossed >= 3);
+  CHECK(r.worst_position_m < position_tol_m);
+  CHECK(r.worst_turn_rad <= turn_tol_rad);
+  CHECK(std::abs(r.torque_half - r.torque_full) <= relative_tol * std::abs(r.torque_full));
+  REQUIRE(r.energy_full_J > 0.0);
+  CHECK(std::abs(r.energy_half_J - r.energy_full_J) <= relative_tol * r.energy_full_J);
+  CHECK(r.triangle_diff_J <= relative_tol * r.triangle_max_J);
+}
+
+}  // namespace
+
+TEST_CASE("a half-bowl run follows the full run of a mirror-symmetric bed", "[half][physics]") {
+  // 1 nm after 4000 steps: rounding growth only.
+  check_mirrored(run_mirrored({}, 4000, 30, 110), 1e-9, 0.0, 1e-6);
+}
+
+TEST_CASE("a super-quadric half-bowl run follows the full run of a mirror-symmetric bed", "[half][superquadric][physics]") {
+  // The full run solves each mirrored pair from its own warm start: the two answers agree to the
+  // search's tolerance (superquadric.tolerance on the overlap, so about its square root on the
+  // normal), not to rounding, and the torques and spins differ by that much. 10 nm and 0.1 mrad
+  // after 3000 steps (a handful of crossings and seam contacts), torque and tallies to 1e-6.
+  check_mirrored(run_mirrored({"particles.shape=superquadric", "time.settle_s=0.03"}, 3000, 30, 110), 1e-8, 1e-4, 1e-6);
 }
 
 namespace {
@@ -258,8 +311,64 @@ TEST_CASE("half bowl on the command line: same bits for any threads and split, c
   r = cli("fork " + mid + " -o " + scratch("mid-half.h5") + " --set bowl.symmetry=half --force");
   CHECK(r.exit_code != 0);
   CHECK_THAT(r.output, Catch::Contains("end of a window"));
-  r = cli("init " + source_path("cases/mini-sq.ini") + " --set bowl.symmetry=half -o " + scratch("sq-half.h5") +
-          " --quiet --force");
-  CHECK(r.exit_code != 0);
-  CHECK_THAT(r.output, Catch::Contains("bowl.symmetry = half is implemented for spheres only"));
+}
+
+TEST_CASE("super-quadric half bowl on the command line: same bits for any threads and split, fork", "[run][half][superquadric][cli]") {
+  const std::string sq = " --set particles.shape=superquadric --set time.settle_s=0.03";
+  const std::string h0 = scratch("sq-half-000.h5");
+  Run r = cli("init " + tiny() + sq + " --set bowl.symmetry=half -o " + h0 + " --quiet --force");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const State s0 = read_checkpoint(h0);
+  CHECK(s0.particles.size() == 40);
+  CHECK(s0.particles.shape[0][3] != 2.0);  // super-quadrics
+  for (const Vec3& x : s0.particles.x_m) CHECK(x.y() >= 0.0);
+  // A window at 1 and 2 threads, and split at 37% with the thread count changed: the same bits.
+  const std::string a = scratch("sq-half-a.h5"), b = scratch("sq-half-b.h5"), c1 = scratch("sq-half-c1.h5"),
+                    c = scratch("sq-half-c.h5");
+  REQUIRE(cli("step " + h0 + " -o " + a + " --threads 1 --quiet --force").exit_code == 0);
+  REQUIRE(cli("step " + h0 + " -o " + b + " --threads 2 --quiet --force").exit_code == 0);
+  REQUIRE(cli("step " + h0 + " -o " + c1 + " --until 0.37 --threads 2 --quiet --force").exit_code == 0);
+  REQUIRE(cli("step " + c1 + " -o " + c + " --threads 1 --quiet --force").exit_code == 0);
+  const State sa = read_checkpoint(a);
+  CHECK(state_content_hash(sa) == state_content_hash(read_checkpoint(b)));
+  CHECK(state_content_hash(sa) == state_content_hash(read_checkpoint(c)));
+  // Contacts across the seam were stored with their warm starts, in both bodies' frames.
+  const State mid = read_checkpoint(c1);
+  std::size_t images = 0, frames[2] = {0, 0};
+  for (std::size_t k = 0; k < mid.pair_history.size(); ++k) {
+    if (!mid.pair_history.image[k]) continue;
+    ++images;
+    if (mid.pair_history.warm_start[k].squaredNorm() > 0.0) ++frames[mid.pair_history.warm_start_frame[k]];
+  }
+  INFO("image pairs at 37%: " << images << ", warm starts in a's frame " << frames[0] << ", in b's " << frames[1]);
+  CHECK(images >= 1);
+  CHECK(frames[0] + frames[1] >= 1);
+  // A full super-quadric bowl forks into a half: no kept particle overlaps a mirror more deeply
+  // (by the shapes) than the full bed's deepest pair, checked here by brute force over all pairs.
+  const std::string f0 = scratch("sq-full-000.h5"), fh = scratch("sq-full-to-half.h5");
+  REQUIRE(cli("init " + tiny() + sq + " -o " + f0 + " --quiet --force").exit_code == 0);
+  r = cli("fork " + f0 + " -o " + fh + " --set bowl.symmetry=half --force");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const State sf = read_checkpoint(f0), sh = read_checkpoint(fh);
+  const auto overlap = [](const ParticleArrays& P, std::size_t i, std::size_t j, bool image) {
+    const Vec3 xj = image ? half_turn(P.x_m[j]) : P.x_m[j];
+    const Quat qj = image ? Quat(0.0, 0.0, 0.0, 1.0) * particle_orientation(P, j) : particle_orientation(P, j);
+    const ShapeContact ct =
+        superquadric_pair_contact(particle_shape(P, i), P.x_m[i], particle_orientation(P, i), particle_shape(P, j), xj, qj);
+    return ct.touching ? ct.overlap_m : 0.0;
+  };
+  double deepest_full = 0.0, deepest_half = 0.0;
+  for (std::size_t i = 0; i < sf.particles.size(); ++i)
+    for (std::size_t j = i + 1; j < sf.particles.size(); ++j) deepest_full = std::max(deepest_full, overlap(sf.particles, i, j, false));
+  for (std::size_t i = 0; i < sh.particles.size(); ++i)
+    for (std::size_t j = i; j < sh.particles.size(); ++j) {
+      if (j > i) deepest_half = std::max(deepest_half, overlap(sh.particles, i, j, false));
+      deepest_half = std::max(deepest_half, overlap(sh.particles, i, j, true));
+    }
+  INFO("deepest shape overlap: full bed " << deepest_full << " m, half with mirrors " << deepest_half << " m");
+  CHECK(deepest_full > 0.0);
+  CHECK(deepest_half <= deepest_full);
+  REQUIRE(cli("step " + fh + " -o " + scratch("sq-full-to-half-1.h5") + " --quiet --force").exit_code == 0);
 }

@@ -23,19 +23,6 @@ using namespace wearstep::test;
 
 namespace {
 
-void add_superquadric(State& s, const SuperQuadric& sq, const Vec3& x, const Quat& q, double density_kg_m3) {
-  auto& P = s.particles;
-  const std::size_t i = P.size();
-  P.resize(i + 1);
-  P.id[i] = static_cast<std::int64_t>(i);
-  P.radius_m[i] = superquadric_bounding_radius_m(sq);
-  P.mass_kg[i] = density_kg_m3 * superquadric_volume_m3(sq);
-  P.inertia_kg_m2[i] = superquadric_principal_inertia_kg_m2(sq, density_kg_m3);
-  P.shape[i] = Vec4(sq.a_m, sq.b_m, sq.c_m, sq.m);
-  P.orientation[i] = Vec4(q.w(), q.x(), q.y(), q.z());
-  P.x_m[i] = x;
-}
-
 double rel_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   double worst = 0.0, scale = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) {

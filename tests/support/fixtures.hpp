@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "wearstep/physics/contact_law.hpp"
+#include "wearstep/shape/superquadric.hpp"
 #include "wearstep/sim/scene.hpp"
 #include "wearstep/state/state.hpp"
 
@@ -21,6 +22,20 @@ inline void add_sphere(State& s, const Vec3& x, const Vec3& v, double radius_m, 
   P.x_m[i] = x;
   P.v_m_s[i] = v;
   P.omega_rad_s[i] = omega;
+}
+
+// A super-quadric particle at rest at x with orientation q (body to world).
+inline void add_superquadric(State& s, const SuperQuadric& sq, const Vec3& x, const Quat& q, double density_kg_m3) {
+  auto& P = s.particles;
+  const std::size_t i = P.size();
+  P.resize(i + 1);
+  P.id[i] = static_cast<std::int64_t>(i);
+  P.radius_m[i] = superquadric_bounding_radius_m(sq);
+  P.mass_kg[i] = density_kg_m3 * superquadric_volume_m3(sq);
+  P.inertia_kg_m2[i] = superquadric_principal_inertia_kg_m2(sq, density_kg_m3);
+  P.shape[i] = Vec4(sq.a_m, sq.b_m, sq.c_m, sq.m);
+  P.orientation[i] = Vec4(q.w(), q.x(), q.y(), q.z());
+  P.x_m[i] = x;
 }
 
 // Floor only (no cylinder, no blade, no gravity unless set).

@@ -42,6 +42,13 @@ void build_pair_list(const std::vector<Vec3>& x_m, const std::vector<double>& ra
 // The half-turn about the z axis that maps a half bowl onto the other: (x, y, z) -> (-x, -y, z).
 // It maps positions, velocities, angular velocities, forces and torques alike (a rotation).
 inline Vec3 half_turn(const Vec3& v) { return Vec3(-v.x(), -v.y(), v.z()); }
+// The half turn applied to a body's orientation (body to world): R -> diag(-1, -1, 1) R, exact.
+inline Eigen::Matrix3d half_turn_rotation(const Eigen::Matrix3d& R) {
+  Eigen::Matrix3d turned = R;
+  turned.row(0) = -R.row(0);
+  turned.row(1) = -R.row(1);
+  return turned;
+}
 
 // Per-particle view of a pair list: particle p owns entries [start[p], start[p+1]), one per
 // pair it belongs to (two for a particle and its own image), in increasing (partner, image); pair k is entry slot_i[k] of its particle i

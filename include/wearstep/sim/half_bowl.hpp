@@ -18,7 +18,8 @@ struct HalfBowlReport {
 // overlaps more deeply than any pair of the full state overlaps (the seam must not start with a
 // contact the full bowl did not have) moves to a free site above the bed, at rest and without
 // history, so the half keeps its share of the particles. Contacts across the seam start
-// without history. bowl_radius_m bounds the sites.
-HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m);
+// without history. bowl_radius_m bounds the sites. superquadric: overlaps are the shapes' (else
+// the spheres').
+HalfBowlReport convert_to_half_bowl(State& s, double bowl_radius_m, bool superquadric);
 
 }  // namespace wearstep
