@@ -91,6 +91,14 @@ if(WEARSTEP_BUILD_TESTS)
   add_test(NAME plots COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/test_plots.sh $<TARGET_FILE:wearstep>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(plots PROPERTIES RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  # The exports read by VTK (python3-vtk9) and meshio, values against the checkpoint, and the
+  # frame check; then ParaView's own readers (pvpython; skipped, exit 77, where it is missing).
+  add_test(NAME export_readers COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/io/test_export_readers.py
+           $<TARGET_FILE:wearstep> WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(export_readers PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  add_test(NAME paraview COMMAND bash ${PROJECT_SOURCE_DIR}/tests/io/test_paraview.sh $<TARGET_FILE:wearstep>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(paraview PROPERTIES RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "OMP_WAIT_POLICY=passive")
   # The speed-accuracy study tool (tools/study.py) on the tiny plan: binning, errors, chart.
   add_test(NAME study COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/study.py selftest --threads 2
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -5,7 +5,7 @@ Run with Debian's Python, which has h5py, matplotlib and numpy:
 
     /usr/bin/python3 tools/plots.py profiles run/step-002.h5 run/step-004.h5 run/step-006.h5 \\
         run/step-008.h5 -o profiles.png
-    /usr/bin/python3 tools/plots.py section run/step-00[2468].h5 --radius-mm 65 -o section.png
+    /usr/bin/python3 tools/plots.py section run/step-00[2468].h5 -o section.png
     /usr/bin/python3 tools/plots.py maps run/step-008.h5 -o maps.png
     /usr/bin/python3 tools/plots.py flow run/step-008.h5 -o flow.png
     /usr/bin/python3 tools/plots.py lifespan run/ -o lifespan.png
@@ -21,20 +21,28 @@ import glob
 import os
 import sys
 
-import numpy as np
-
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.collections import EllipseCollection, LineCollection, PolyCollection  # noqa: E402
-from matplotlib.colors import Normalize  # noqa: E402
-from matplotlib.cm import ScalarMappable  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
-
-import h5py  # noqa: E402
-
 PROG = "plots.py"
+APT_PACKAGES = "python3-h5py python3-matplotlib python3-numpy"
+
+try:
+    import numpy as np
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import EllipseCollection, LineCollection, PolyCollection
+    from matplotlib.colors import LogNorm, Normalize
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.ticker import MaxNLocator
+
+    import h5py
+except ImportError as e:  # one line, not a traceback: which Python, which packages
+    print(f"{PROG}: error: {sys.executable} cannot import {e.name or e}; run the script with "
+          f"Debian's /usr/bin/python3 and install its packages: apt-get install {APT_PACKAGES}",
+          file=sys.stderr)
+    sys.exit(1)
+
 MM = 1e3  # metres -> millimetres
 
 
@@ -81,6 +89,8 @@ class Checkpoint:
             self.F = self._get("/blade/F").astype(np.int64)
             self.angle = float(self._get("/blade/angle_rad"))
             self.vertex_depth = self._get("/wear/vertex_depth_m")
+            self.last_depth = self._get("/wear/last_depth_m")
+            self.time_s = float(self._get("/run/time_s"))
             self.tally = {k: self._get("/tally/" + k) for k in
                           ("shear_energy_J", "normal_impulse_N_s", "sliding_distance_m",
                            "contact_time_s")}
@@ -205,71 +215,133 @@ def save(fig, out):
 # --------------------------------------------------------------------------------------------
 # profiles
 
+AXES = "xyz"
+AXIS_TEXT = {0: "x (along the blade)", 1: "y (across the blade)", 2: "z (height)"}
+
+
+def vertex_normals(V, F):
+    n, area = tri_normals_areas(V, F)
+    out = np.zeros_like(V)
+    for k in range(3):
+        np.add.at(out, F[:, k], n * area[:, None])
+    return out / np.maximum(np.linalg.norm(out, axis=1), 1e-300)[:, None]
+
+
+def parse_cut(text):
+    """'z=1.1' -> (2, 0.0011): a plane of the blade frame, coordinate in mm."""
+    try:
+        axis, value = text.split("=", 1)
+        return AXES.index(axis.strip().lower()), float(value) / MM
+    except ValueError:
+        raise PlotError(f"--cut {text!r}: expected AXIS=MM with AXIS x, y or z (e.g. z=1.1)")
+
+
+def deepest_cut(c):
+    """The plane through the deepest worn vertex of `c` that contains its surface normal:
+    across the blade's faces a height cut (z = const, an x-y profile), across the top or bottom
+    face a cut y = const (an x-z profile)."""
+    i = int(np.argmax(c.vertex_depth)) if len(c.vertex_depth) else 0
+    if len(c.vertex_depth) == 0 or c.vertex_depth[i] <= 0:
+        raise PlotError(f"{c.path}: no wear yet (step {c.step}), so there is no deepest wear to "
+                        "cut through; give --cut AXIS=MM")
+    normal = vertex_normals(c.V0, c.F)[i]
+    axis = 1 if np.argmax(np.abs(normal)) == 2 else 2
+    return axis, float(c.V[i, axis]), i
+
+
+def segment_depths(points, segs):
+    """Distance of each 2-D point (k, 2) to the nearest of the 2-D segments (m, 2, 2)."""
+    if len(points) == 0 or len(segs) == 0:
+        return np.zeros(len(points))
+    a, b = segs[None, :, 0, :], segs[None, :, 1, :]
+    p = points[:, None, :]
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(axis=2) / np.maximum((ab * ab).sum(axis=2), 1e-300), 0.0, 1.0)
+    d = np.linalg.norm(p - (a + t[..., None] * ab), axis=2)
+    return d.min(axis=1)
+
+
+def profiles_figure(cps, cut=None):
+    """The section of every checkpoint's blade by one plane and, on its own axis, the depth of
+    each worn section point below the unworn section (in um). Returns the figure."""
+    last = cps[-1]
+    if cut is None:
+        axis, value, deepest = deepest_cut(last)
+        where = (f"through the deepest wear (vertex depth {last.vertex_depth[deepest] * 1e6:.4g} um "
+                 f"at x, y, z = " + ", ".join(f"{q * MM:.4g}" for q in last.V0[deepest]) + " mm)")
+    else:
+        axis, value = cut
+        where = "chosen with --cut"
+    lo, hi = last.V0[:, axis].min(), last.V0[:, axis].max()
+    if not lo < value < hi:
+        raise PlotError(f"cut {AXES[axis]} = {value * MM:.4g} mm misses the blade "
+                        f"({AXES[axis]} from {lo * MM:.4g} to {hi * MM:.4g} mm)")
+    i, j = [k for k in range(3) if k != axis]
+    norm, cmap, colours = step_colours(cps)
+    fig, (ax_s, ax_d) = plt.subplots(2, 1, figsize=(11, 8.5), constrained_layout=True,
+                                     gridspec_kw={"height_ratios": [1, 1.3]})
+    unworn = slice_mesh(last.V0, last.F, axis, value)
+    unworn2 = unworn[:, :, [i, j]]
+    deepest_um = 0.0
+    for c, col in zip(cps, colours):
+        segs = slice_mesh(c.V, c.F, axis, value)
+        draw_segments(ax_s, segs, i, j, col, "solid", f"step {c.step}")
+        pts = segs[:, :, [i, j]].reshape(-1, 2)
+        depth_um = segment_depths(pts, unworn2) * 1e6
+        # Each section segment drawn from its two ends' depths (both faces of a cut overlay).
+        lines = np.stack([pts[:, 0] * MM, depth_um], axis=1).reshape(-1, 2, 2)
+        ax_d.add_collection(LineCollection(lines, colors=[col], linewidths=1.2, label=f"step {c.step}"))
+        deepest_um = max(deepest_um, depth_um.max() if depth_um.size else 0.0)
+    draw_segments(ax_s, unworn, i, j, "k", "dashed", "unworn", lw=1.2)
+    ax_s.autoscale_view()
+    ax_s.set_aspect("equal", adjustable="datalim")
+    ax_s.set_xlabel(f"{AXIS_TEXT[i]} [mm]")
+    ax_s.set_ylabel(f"{AXIS_TEXT[j]} [mm]")
+    ax_s.set_title(f"blade section by the plane {AXES[axis]} = {value * MM:.4g} mm (blade frame), "
+                   f"true scale", fontsize=10)
+    ax_s.grid(True, alpha=0.3)
+    ax_s.legend(loc="upper right", fontsize=8, framealpha=0.7)
+    ax_d.set_gid("depth")
+    ax_d.set_ylim(0.0, 1.1 * deepest_um if deepest_um > 0 else 1.0)
+    ax_d.set_xlim(*ax_s.get_xlim())
+    ax_d.set_xlabel(f"{AXIS_TEXT[i]} [mm]")
+    ax_d.set_ylabel("depth below the unworn section [um]")
+    ax_d.set_title("worn minus unworn: distance of each worn section point to the unworn "
+                   "section, magnified", fontsize=10)
+    ax_d.grid(True, alpha=0.3)
+    ax_d.legend(loc="upper right", fontsize=8, framealpha=0.7)
+    add_step_colourbar(fig, [ax_s, ax_d], norm, cmap)
+    fig.suptitle(f"case {last.name}: worn profiles {where}, steps {steps_text(cps)}",
+                 fontsize=10)
+    return fig
+
 
 def cmd_profiles(args):
     cps = load_all(args.files)
-    last = cps[-1]
-    V0, F = last.V0, last.F
-    half = np.abs(V0[:, 0]).max()
-    x_lo, x_hi = 0.8 * half, half
-    # The tip with the most wear (cumulative vertex depth in the tip region, last checkpoint).
-    dep = last.vertex_depth
-    tip = 1.0 if dep[V0[:, 0] > x_lo].sum() >= dep[V0[:, 0] < -x_lo].sum() else -1.0
-    zmid = 0.5 * (V0[:, 2].min() + V0[:, 2].max())
-    norm, cmap, colours = step_colours(cps)
-
-    # Stack the two views when the tip region is wide (real blades), else put them side by side.
-    xr = 0.25 * half
-    zr, yr = 1.2 * np.ptp(V0[:, 2]), 1.2 * np.ptp(V0[:, 1])
-    if (zr + yr) / xr <= 1.2:
-        fig, (ax_e, ax_t) = plt.subplots(
-            2, 1, figsize=(10, min(max(9.0 * (zr + yr) / xr + 2.2, 5.0), 13.0)),
-            gridspec_kw={"height_ratios": [zr, yr]}, constrained_layout=True)
-    else:
-        fig, (ax_e, ax_t) = plt.subplots(1, 2, figsize=(12, 7), constrained_layout=True)
-    for ax, axis, value, j, what in ((ax_e, 1, 0.0, 2, "edge view: plane y = 0, looking along y"),
-                                     (ax_t, 2, zmid, 1,
-                                      f"top view: plane z = {zmid * MM:.3g} mm (mid-height)")):
-        for c, col in zip(cps, colours):
-            segs = slice_mesh(c.V, c.F, axis, value)
-            draw_segments(ax, segs, 0, j, col, "solid", f"step {c.step}")
-        segs0 = slice_mesh(V0, F, axis, value)
-        draw_segments(ax, segs0, 0, j, "k", "dashed", "unworn", lw=1.2)
-        lo, hi = sorted((tip * x_lo * MM, tip * (x_hi * MM + 0.05 * half * MM)))
-        ax.set_xlim(lo, hi)
-        sel = np.abs(V0[:, 0]) >= x_lo
-        vals = np.concatenate([V0[sel, j]] + [c.V[np.abs(c.V0[:, 0]) >= x_lo, j] for c in cps])
-        pad = 0.1 * (vals.max() - vals.min() + 1e-12)
-        ax.set_ylim((vals.min() - pad) * MM, (vals.max() + pad) * MM)
-        ax.set_aspect("equal", adjustable="box")
-        ax.set_xlabel("x (along the blade) [mm]")
-        ax.set_ylabel(("z (height) [mm]" if j == 2 else "y (across the blade) [mm]"))
-        ax.set_title(what, fontsize=10)
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="center", fontsize=8, framealpha=0.7)
-    add_step_colourbar(fig, [ax_e, ax_t], norm, cmap)
-    side = "+x" if tip > 0 else "-x"
-    fig.suptitle(f"case {last.name}: worn profiles of the {side} blade tip (|x| > 0.8 L/2), "
-                 f"steps {steps_text(cps)}")
-    save(fig, args.output)
+    save(profiles_figure(cps, parse_cut(args.cut) if args.cut else None), args.output)
 
 
 # --------------------------------------------------------------------------------------------
 # section
 
+# The paper's section is at 65 mm of its 67.5 mm bowl radius.
+DEFAULT_RADIUS_FRACTION = 65.0 / 67.5
 
-def cmd_section(args):
-    cps = load_all(args.files)
+
+def section_figure(cps, radius_mm=None, radius_fraction=DEFAULT_RADIUS_FRACTION):
     last = cps[-1]
     V0 = last.V0
     half = np.abs(V0[:, 0]).max()
-    radius = args.radius_mm / MM
+    bowl_r = 0.5 * last.case_float("bowl", "diameter_m")
+    if radius_mm is not None:
+        radius, said = radius_mm / MM, f"{radius_mm:g} mm"
+    else:
+        radius = radius_fraction * bowl_r
+        said = f"{radius_fraction:.4g} of the bowl radius = {radius * MM:.4g} mm"
     if not radius < half:
-        new = 0.9 * half
-        print(f"{PROG}: radius {args.radius_mm:g} mm is beyond the blade (half-length "
-              f"{half * MM:.4g} mm); using 0.9 of the half-length, {new * MM:.4g} mm",
-              file=sys.stderr)
-        radius = new
+        raise PlotError(f"radius {said} is beyond the blade (half-length "
+                        f"{half * MM:.4g} mm, {half / bowl_r:.4g} of the bowl radius); give a "
+                        f"smaller --radius-fraction or --radius-mm")
     planes = [p for p in (radius, -radius) if V0[:, 0].min() < p < V0[:, 0].max()]
     norm, cmap, colours = step_colours(cps)
     fig, axes = plt.subplots(1, len(planes), figsize=(6 * len(planes) + 1.5, 6),
@@ -288,63 +360,97 @@ def cmd_section(args):
         ax.grid(True, alpha=0.3)
         ax.legend(loc="center", fontsize=8, framealpha=0.7)
     add_step_colourbar(fig, list(axes), norm, cmap)
-    fig.suptitle(f"case {last.name}: blade cross-section at radius {radius * MM:.4g} mm, "
-                 f"steps {steps_text(cps)}")
-    save(fig, args.output)
+    fig.suptitle(f"case {last.name}: blade cross-section at radius {radius * MM:.4g} mm "
+                 f"({radius / bowl_r:.3g} of the bowl radius), steps {steps_text(cps)}")
+    return fig
+
+
+def cmd_section(args):
+    cps = load_all(args.files)
+    save(section_figure(cps, args.radius_mm, args.radius_fraction), args.output)
 
 
 # --------------------------------------------------------------------------------------------
 # maps
 
 
-def cmd_maps(args):
-    c = load_all([args.file])[0]
+UNTOUCHED_GREY = (0.6, 0.6, 0.6, 1.0)
+
+
+def colour_scale(values, scale):
+    """Norm and the words for the colour bar: 'log' from the 1st percentile of the positive
+    values to the largest, 'p99' linear from 0 clipped at the 99th percentile, 'linear' 0 to
+    the largest."""
+    finite = values[np.isfinite(values)]
+    top = finite.max() if finite.size and finite.max() > 0 else 1.0
+    if scale == "log":
+        pos = finite[finite > 0]
+        lo = np.percentile(pos, 1) if pos.size else top * 1e-3
+        lo = min(lo, top * 0.999)
+        return LogNorm(vmin=lo, vmax=top, clip=True), "log scale"
+    if scale == "p99":
+        cap = np.percentile(finite, 99) if finite.size else top
+        cap = cap if cap > 0 else top
+        return (Normalize(vmin=0.0, vmax=cap, clip=True),
+                f"linear, clipped at p99 = {cap:.3g} (max {top:.3g})")
+    return Normalize(vmin=0.0, vmax=top), "linear"
+
+
+def maps_figure(c, scale="log"):
     n, area = tri_normals_areas(c.V, c.F)
-    steps = c.steps_done if c.steps_done > 0 else 0
-    window_t = c.dt * steps
+    window_t = c.dt * max(c.steps_done, 0)
     t = c.tally
+    touched = t["contact_time_s"] > 0
+    if window_t <= 0:
+        raise PlotError(f"{c.path}: the window has no time steps yet (window_steps_done = 0); "
+                        "the tallies are empty, so there is nothing to map")
     with np.errstate(divide="ignore", invalid="ignore"):
-        speed = np.where(t["contact_time_s"] > 0, t["sliding_distance_m"] / t["contact_time_s"],
-                         np.nan)
-        if window_t > 0:
-            pressure = t["normal_impulse_N_s"] / window_t / area
-            power = t["shear_energy_J"] / window_t / area
-        else:
-            print(f"{PROG}: {c.path}: the window has no time steps yet (window_steps_done = 0); "
-                  "pressure and shear power are not defined", file=sys.stderr)
-            pressure = np.full(len(area), np.nan)
-            power = np.full(len(area), np.nan)
-    rows = [("relative surface speed", "mean sliding speed [m/s]", speed),
-            ("pressure", "mean pressure [Pa]", pressure),
-            ("shear power", "shear power [W/m$^2$]", power)]
+        speed = np.where(touched, t["sliding_distance_m"] / t["contact_time_s"], np.nan)
+        pressure = np.where(touched, t["normal_impulse_N_s"] / window_t / area, np.nan)
+        power = np.where(touched, t["shear_energy_J"] / window_t / area, np.nan)
+    depth_um = c.vertex_depth[c.F].mean(axis=1) * 1e6  # per triangle: mean of its vertices
+    rows = [("relative surface speed", "mean sliding speed [m/s]", speed, scale, True),
+            ("pressure", "mean pressure [Pa]", pressure, scale, True),
+            ("shear power", "shear power [W/m$^2$]", power, scale, True),
+            ("cumulative wear depth", "cumulative vertex wear depth [um]", depth_um,
+             "linear" if scale == "linear" else "p99", False)]
     faces = [("+y face (leading for x > 0)", n[:, 1] > 0.7),
              ("-y face (leading for x < 0)", n[:, 1] < -0.7)]
     ratio = np.ptp(c.V0[:, 2]) / max(np.ptp(c.V0[:, 0]), 1e-12)
     row_h = min(max(5.2 * ratio, 0.8), 5.0) + 1.1
-    fig, axes = plt.subplots(3, 2, figsize=(13, 3 * row_h + 0.7), constrained_layout=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(len(rows), 2, figsize=(13, len(rows) * row_h + 0.7),
+                             constrained_layout=True, squeeze=False)
     polys = c.V[:, [0, 2]][c.F] * MM  # (T, 3, 2) in x-z
-    for r, (qname, unit, val) in enumerate(rows):
-        finite = np.concatenate([val[m][np.isfinite(val[m])] for _, m in faces])
-        vmax = finite.max() if finite.size and finite.max() > 0 else 1.0
-        norm = Normalize(vmin=0.0, vmax=vmax)
+    on_faces = faces[0][1] | faces[1][1]
+    for r, (qname, unit, val, row_scale, tally) in enumerate(rows):
+        norm, scale_text = colour_scale(val[on_faces], row_scale)
+        cmap = plt.get_cmap("inferno").copy()
+        cmap.set_bad(UNTOUCHED_GREY)
         for col, (fname, mask) in enumerate(faces):
             ax = axes[r, col]
-            pc = PolyCollection(polys[mask], cmap="inferno", norm=norm, edgecolors="face",
+            ax.set_gid(f"{qname}|{col}")
+            pc = PolyCollection(polys[mask], cmap=cmap, norm=norm, edgecolors="face",
                                 linewidths=0.2)
             pc.set_array(np.ma.masked_invalid(val[mask]))
-            pc.cmap.set_bad("0.8")
             ax.add_collection(pc)
             ax.autoscale_view()
             ax.set_aspect("equal", adjustable="box")
             ax.set_title(f"{qname}, {fname}", fontsize=10)
             ax.set_xlabel("x (along the blade) [mm]")
             ax.set_ylabel("z [mm]")
-        cb = fig.colorbar(pc, ax=list(axes[r]), shrink=0.95)
-        cb.set_label(unit)
+        cb = fig.colorbar(pc, ax=list(axes[r]), shrink=0.95,
+                          extend="max" if row_scale == "p99" else "neither")
+        cb.set_label(f"{unit}\n{scale_text}" + ("; grey: untouched" if tally else ""),
+                     fontsize=8)
     fig.suptitle(f"case {c.name}, step {c.step}: tallies of the window on the blade faces "
-                 f"(window {window_t:.4g} s; grey: no contact; seen from +y, x to the right)")
-    save(fig, args.output)
+                 f"(window {window_t:.4g} s; grey: no contact in the window) and the "
+                 f"cumulative wear; seen from +y, x to the right", fontsize=10)
+    return fig
+
+
+def cmd_maps(args):
+    c = load_all([args.file])[0]
+    save(maps_figure(c, args.scale), args.output)
 
 
 # --------------------------------------------------------------------------------------------
@@ -493,8 +599,7 @@ def find_checkpoints(items):
     return cps
 
 
-def cmd_lifespan(args):
-    cps = find_checkpoints(args.inputs)
+def lifespan_figure(cps):
     last = max(cps, key=lambda c: c.step)
     h = last.history
     if len(h["step"]) == 0:
@@ -503,18 +608,34 @@ def cmd_lifespan(args):
     step = h["step"]
     lost = h["volume_lost_m3"] * 1e9  # mm^3
     s0 = np.concatenate([[0], step])  # at step 0 nothing is lost yet
-    fig, axes = plt.subplots(3, 1, figsize=(8, 9.5), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 10), sharex=True, constrained_layout=True)
     ax = axes[0]
+    ax.set_gid("volume")
     ax.bar(step, lost, width=0.6, color="C0", alpha=0.45, label="lost in the step")
     ax.plot(s0, np.concatenate([[0.0], np.cumsum(lost)]), "o-", color="C0", label="cumulative")
     ax.set_ylim(bottom=0.0)
-    ax.set_ylabel("volume lost [mm$^3$]")
+    ax.set_ylabel("blade volume lost [mm$^3$]")
     ax.legend(loc="upper left", fontsize=8)
     ax = axes[1]
-    ax.plot(s0, np.concatenate([[0.0], h["max_depth_m"] * MM]), "o-", color="C3")
-    ax.set_ylim(bottom=0.0)
-    ax.set_ylabel("largest wear depth [mm]")
+    ax.set_gid("depth")
+    ax.plot(s0, np.concatenate([[0.0], h["max_depth_m"] * MM]), "o-", color="C3",
+            label="largest cumulative vertex depth (distance to the unworn surface)")
+    # W_E per triangle of each step: in the checkpoints given at window ends (last_depth_m).
+    ends = sorted((c for c in cps if c.step in set(step.tolist()) and len(c.last_depth)
+                   and c.steps_done == c.steps_total), key=lambda c: c.step)
+    if ends:
+        ax.plot([c.step for c in ends], [c.last_depth.max() * MM for c in ends], "s--",
+                color="C1", label="largest triangle wear depth W_E of the step")
+    target = last.case_float("wear", "target_depth_m", default=0.0)
+    if target > 0:
+        ax.axhline(target * MM, color="0.4", ls=":", lw=1.0,
+                   label=f"wear.target_depth_m = {target * MM:.3g} mm (largest W_E of the "
+                         "calibrating window)")
+    ax.set_ylim(0.0, 1.35 * ax.get_ylim()[1])  # room for the legend above the lines
+    ax.set_ylabel("wear depth [mm]")
+    ax.legend(loc="upper left", fontsize=7)
     ax = axes[2]
+    ax.set_gid("power")
     p = h["blade_power_W"]
     scale, unit = (1.0, "W")
     pm = np.abs(p).max() if p.size else 0.0
@@ -523,6 +644,12 @@ def cmd_lifespan(args):
     elif 0 < pm < 1.0:
         scale, unit = (1e3, "mW")
     ax.plot(step, p * scale, "o-", color="C2")
+    ax.set_ylim(bottom=min(0.0, (p * scale).min() * 1.1 if p.size else 0.0))
+    ax.set_ylim(top=max(ax.get_ylim()[1], (p * scale).max() * 1.1 if p.size else 1.0))
+    change = (p[-1] - p[0]) / abs(p[0]) * 100.0 if p.size > 1 and p[0] != 0 else None
+    ax.set_title("window-mean blade power; axis from zero" +
+                 (f"; change first to last window: {change:+.3g}%" if change is not None else ""),
+                 fontsize=9)
     ax.set_ylabel(f"blade power (window mean) [{unit}]")
     ax.set_xlabel("step index [wear windows]")
     for a in axes:
@@ -531,7 +658,11 @@ def cmd_lifespan(args):
         ax.set_xticks(s0)
     fig.suptitle(f"case {last.name}: lifespan summary, steps {int(step[0])}..{int(step[-1])} "
                  f"(history of step {last.step})")
-    save(fig, args.output)
+    return fig
+
+
+def cmd_lifespan(args):
+    save(lifespan_figure(find_checkpoints(args.inputs)), args.output)
 
 
 # --------------------------------------------------------------------------------------------
@@ -551,24 +682,30 @@ def build_parser():
         sp.add_argument("-o", "--output", required=True, metavar="OUT.png",
                         help="PNG file to write")
 
-    sp = sub.add_parser("profiles", help="worn blade-tip profiles, edge and top view",
-                        description="Worn profiles of the blade tip (|x| > 0.8 of the "
-                        "half-length, the tip with the most wear): edge view (mesh cut by the "
-                        "plane y = 0, x-z) and top view (cut by z = mid-height, x-y), one line "
-                        "per checkpoint labelled with its step index, the unworn blade dashed. "
-                        "For the paper's 25/50/75/100% of a lifespan pass those four checkpoints.")
+    sp = sub.add_parser("profiles", help="worn profiles through the deepest wear, depth magnified",
+                        description="The blade of each checkpoint cut by one plane of the blade "
+                        "frame, by default the plane through the deepest worn vertex of the last "
+                        "checkpoint that contains its surface normal (z = const across the large "
+                        "faces, y = const across the top), the unworn blade dashed; below it, on "
+                        "its own magnified axis, the depth of every worn section point below the "
+                        "unworn section [um]. For the paper's 25/50/75/100%% of a lifespan pass "
+                        "those four checkpoints.")
     sp.add_argument("files", nargs="+", metavar="STEP.h5")
+    sp.add_argument("--cut", metavar="AXIS=MM",
+                    help="cut by this plane instead, e.g. z=1.1 (blade frame, mm)")
     out(sp)
     sp.set_defaults(func=cmd_profiles)
 
     sp = sub.add_parser("section", help="blade cross-section at a radius, steps overlaid",
                         description="Cross-section of the blade (y-z, mm) cut by the plane "
                         "x = radius and x = -radius (blade frame), all checkpoints overlaid, "
-                        "the unworn blade dashed. A radius beyond the blade is replaced by 0.9 "
-                        "of the half-length (with a message).")
+                        "the unworn blade dashed. A radius beyond the blade is an error.")
     sp.add_argument("files", nargs="+", metavar="STEP.h5")
-    sp.add_argument("--radius-mm", type=float, default=65.0, metavar="R",
-                    help="radius of the cut in mm (default 65)")
+    sp.add_argument("--radius-fraction", type=float, default=DEFAULT_RADIUS_FRACTION, metavar="F",
+                    help="radius of the cut as a fraction of the bowl radius (default "
+                         f"{DEFAULT_RADIUS_FRACTION:.4g}: the paper's 65 mm of 67.5 mm)")
+    sp.add_argument("--radius-mm", type=float, default=None, metavar="R",
+                    help="radius of the cut in mm (instead of --radius-fraction)")
     out(sp)
     sp.set_defaults(func=cmd_section)
 
@@ -577,8 +714,15 @@ def build_parser():
                         "in x-z) of the window's tallies: mean sliding speed = sliding_distance / "
                         "contact_time [m/s], pressure = normal_impulse / window time / area [Pa] "
                         "and shear power = shear_energy / window time / area [W/m^2], window "
-                        "time = dt * window_steps_done.")
+                        "time = dt * window_steps_done, triangles without contact in the window "
+                        "grey; and the cumulative wear depth (mean of each triangle's vertex "
+                        "depths) [um]. Colour scales are stated on each bar.")
     sp.add_argument("file", metavar="STEP.h5")
+    sp.add_argument("--scale", choices=("log", "p99", "linear"), default="log",
+                    help="colour scale of the tallies: log (default; from the 1st percentile "
+                         "of the positive values), p99 (linear, clipped at the 99th percentile) "
+                         "or linear; the depth map is linear, clipped at its 99th percentile "
+                         "unless linear")
     out(sp)
     sp.set_defaults(func=cmd_maps)
 
@@ -596,10 +740,12 @@ def build_parser():
     sp.set_defaults(func=cmd_flow)
 
     sp = sub.add_parser("lifespan", help="volume lost, largest depth, blade power per step",
-                        description="Per-step volume lost (and cumulative), largest wear depth "
-                        "and window-mean blade power from /wear/history of the latest checkpoint "
-                        "given (it holds the whole history). A directory stands for its *.h5 "
-                        "checkpoints.")
+                        description="Per-step volume lost (and cumulative), the largest "
+                        "cumulative vertex depth (and the largest triangle wear depth W_E of each "
+                        "step, from the window-end checkpoints given) and window-mean blade power "
+                        "(axis from zero, relative change stated) from /wear/history of the "
+                        "latest checkpoint given (it holds the whole history). A directory "
+                        "stands for its *.h5 checkpoints.")
     sp.add_argument("inputs", nargs="+", metavar="DIR_OR_FILE")
     out(sp)
     sp.set_defaults(func=cmd_lifespan)

@@ -21,7 +21,7 @@ const char* usage =
     "  wearstep inspect FILE.h5 [--json]                         summarise a checkpoint\n"
     "  wearstep fork IN.h5 -o OUT.h5 --set k=v [--seed S]        branch a run with changed parameters\n"
     "  wearstep diff A.h5 B.h5 [--json] [--tol X]                what differs between two checkpoints\n"
-    "  wearstep export FILE.h5 -o DIR [--format vtk|xdmf]        the state for ParaView\n"
+    "  wearstep export DIR_OR_FILE... -o DIR [--format F]       checkpoints for ParaView, VTK, meshio\n"
     "\n"
     "Each subcommand has its own --help. Cases live in cases/*.ini; every key is documented there\n"
     "and can be overridden with --set section.key=value.\n"

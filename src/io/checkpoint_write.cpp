@@ -21,6 +21,7 @@
 #include "hdf5_handles.hpp"
 #include "state_consistency.hpp"
 #include "wearstep/io/checkpoint.hpp"
+#include "wearstep/io/checkpoint_descriptions.hpp"
 
 namespace wearstep {
 namespace {
@@ -191,6 +192,18 @@ class Writer {
   std::map<std::string, std::size_t> rows_;  // rows of each tag written so far
 };
 
+// The attributes `units` and `description` on every dataset of the schema; a dataset without a
+// row in src/io/checkpoint_descriptions.cpp is refused.
+void write_descriptions(const Io& io, hid_t file) {
+  for (const std::string& path : checkpoint_dataset_paths()) {
+    const DatasetDescription* d = find_dataset_description(path);
+    if (d == nullptr) io.fail("dataset " + path + " has no units and description (src/io/checkpoint_descriptions.cpp)");
+    const Handle dataset = io.open(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose, "cannot open dataset " + path);
+    write_text(io, dataset.get(), "units", std::string(d->units), true);
+    write_text(io, dataset.get(), "description", std::string(d->description), true);
+  }
+}
+
 void write_file(const Io& io, const std::string& temp_path, const State& s, const std::string& content_hash) {
   const Handle fapl = file_access_properties(io);
   Handle file = io.open(H5Fcreate(temp_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose,
@@ -208,6 +221,7 @@ void write_file(const Io& io, const std::string& temp_path, const State& s, cons
   Writer writer(io, file.get());
   walk_trajectory(s, writer);
   walk_provenance(s, writer);
+  write_descriptions(io, file.get());
   io.check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "cannot flush temporary file '" + temp_path + "'");
   // Closing is where HDF5 writes the last metadata, so its result matters.
   io.check(H5Fclose(file.release()), "cannot close temporary file '" + temp_path + "'");

@@ -1,5 +1,10 @@
 #pragma once
-// What the VTK and XDMF exports share (private to src/io).
+// What the export writers share (private to src/io).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wearstep/io/export.hpp"
 #include "wearstep/state/state.hpp"
 
 namespace wearstep::export_parts {
@@ -9,5 +14,15 @@ namespace wearstep::export_parts {
 inline double window_time_s(const State& s) {
   return s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);
 }
+
+// The meshes' points, cells and fields in one HDF5 file, /NAME/points_m, /NAME/cells,
+// /NAME/point_data/FIELD, /NAME/cell_data/FIELD (export_xdmf.cpp).
+void write_xdmf_arrays(const std::string& h5_path, const std::vector<const ExportMesh*>& meshes);
+// One Uniform grid of `m`, its arrays in `h5_name` (relative to the XDMF's folder), with a Time
+// element when it is part of a temporal collection (meshio refuses Time in a lone grid).
+std::string xdmf_grid(const ExportMesh& m, const std::string& h5_name, const std::string& grid_name,
+                      std::optional<double> time_s);
+// An XDMF file holding `body` (grids) in its Domain.
+void write_xdmf_file(const std::string& path, const std::string& body);
 
 }  // namespace wearstep::export_parts

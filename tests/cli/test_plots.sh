@@ -1,7 +1,8 @@
 #!/bin/bash
 # End-to-end test of tools/plots.py: a tiny run (init + 2 steps), then every picture subcommand,
-# each PNG checked for the PNG signature and a size over 10 kB, plus the error paths (missing
-# file, file that is not a checkpoint: one line on stderr, exit 1). Builds nothing.
+# each PNG checked for the PNG signature and a size over 10 kB, the error paths (missing file,
+# file that is not a checkpoint, radius beyond the blade, no matplotlib: one line on stderr,
+# exit 1), and what the figures show (tests/cli/test_plot_content.py). Builds nothing.
 #
 #   tests/cli/test_plots.sh [path/to/wearstep]     (default build/wearstep)
 #
@@ -84,14 +85,11 @@ fi
 steps=("$tmp/s0.h5" "$tmp/step-001.h5" "$tmp/step-002.h5")
 run_plot profiles "$tmp/profiles.png" profiles "${steps[@]}"
 run_plot section "$tmp/section.png" section "${steps[@]}" --radius-mm 3
-# The default radius, 65 mm, is beyond the tiny blade: a message and 0.9 of the half-length.
-run_plot section-beyond "$tmp/section65.png" section "${steps[@]}"
-if grep -q "beyond the blade" "$tmp/section-beyond.err"; then
-    ok "section: radius beyond the blade is reported"
-else
-    bad "section: no message for a radius beyond the blade"
-fi
+# The default radius, 0.963 of the bowl radius, lies on the tiny blade too.
+run_plot section-default "$tmp/section-default.png" section "${steps[@]}"
+run_plot profiles-cut "$tmp/profiles-cut.png" profiles "${steps[@]}" --cut z=1.0
 run_plot maps "$tmp/maps.png" maps "$tmp/step-002.h5"
+run_plot maps-p99 "$tmp/maps-p99.png" maps "$tmp/step-002.h5" --scale p99
 run_plot flow "$tmp/flow.png" flow "$tmp/step-002.h5"
 run_plot flow-y0 "$tmp/flow-y0.png" flow "$tmp/step-002.h5" --plane y0
 run_plot lifespan-dir "$tmp/lifespan.png" lifespan "$tmp"
@@ -105,7 +103,27 @@ expect_error missing-file maps "$tmp/nope.h5" -o "$tmp/x.png"
 expect_error not-hdf5 maps "$tmp/plain.h5" -o "$tmp/x.png"
 expect_error wrong-format profiles "$tmp/other.h5" -o "$tmp/x.png"
 expect_error lifespan-step0 lifespan "$tmp/s0.h5" -o "$tmp/x.png"
+expect_error section-beyond section "${steps[@]}" --radius-mm 65 -o "$tmp/x.png"
+if grep -q "beyond the blade" "$tmp/section-beyond.err"; then ok "section: a radius beyond the blade names the blade"; else bad "section: no 'beyond the blade'"; fi
+expect_error profiles-no-wear profiles "$tmp/s0.h5" -o "$tmp/x.png"
+# A Python without matplotlib (a stand-in package that fails to import): one line naming
+# /usr/bin/python3 and the apt packages.
+mkdir -p "$tmp/nomatplotlib/matplotlib"
+echo 'raise ImportError("stand-in: no matplotlib", name="matplotlib")' >"$tmp/nomatplotlib/matplotlib/__init__.py"
+PYTHONPATH="$tmp/nomatplotlib" expect_error no-matplotlib maps "$tmp/step-002.h5" -o "$tmp/x.png"
+if grep -q "/usr/bin/python3" "$tmp/no-matplotlib.err" && grep -q "python3-matplotlib" "$tmp/no-matplotlib.err"; then
+    ok "missing matplotlib: names /usr/bin/python3 and python3-matplotlib"
+else
+    bad "missing matplotlib: $(cat "$tmp/no-matplotlib.err")"
+fi
 if [ -e "$tmp/x.png" ]; then bad "an error run wrote a PNG"; else ok "error runs write no PNG"; fi
+
+# What the pictures show (figure contents, not only PNGs).
+if "$py" "$here/tests/cli/test_plot_content.py" "$tmp" >"$tmp/content.out" 2>&1; then
+    ok "picture contents ($(grep -c '^ok' "$tmp/content.out") checks)"
+else
+    bad "picture contents: $(grep -v '^ok' "$tmp/content.out" | head -c 600)"
+fi
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

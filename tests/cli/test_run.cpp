@@ -215,7 +215,7 @@ TEST_CASE("every subcommand takes the common options --threads N and --quiet", "
   CHECK(diff.exit_code == 0);
   CHECK_THAT(diff.output, Catch::Matchers::StartsWith("equal"));
   REQUIRE(run("export " + d + "s0.h5 -o " + d + "vtk" + common1).exit_code == 0);
-  CHECK(fs::exists(d + "vtk/blade.vtk"));
+  CHECK(fs::exists(d + "vtk/s0-blade.vtp"));
   // A negative thread count is refused by every one of them, naming the value.
   for (const std::string& cmd : {"init " + tiny_case() + " -o " + d + "never.h5", "step " + d + "s0.h5 -o " + d + "never.h5",
                                  "run " + d + "s0.h5 --steps 1 --dir " + d + "never", "fork " + d + "s0.h5 -o " + d + "never.h5",

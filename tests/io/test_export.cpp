@@ -1,9 +1,11 @@
-// export: legacy VTK whose every field equals its definition from the checkpoint, and XDMF whose
-// references resolve and whose derived fields use the window time of the checkpoint.
-#include <hdf5.h>
-
+// export: the fields of the blade and particle meshes equal their definitions from the
+// checkpoint in either frame; the command line exports a run folder, refuses to overwrite without
+// --force and to mix two checkpoints of one name, and --check names a missing .h5. The files'
+// readers (VTK, meshio, ParaView) are tested by tests/io/test_export_readers.py and
+// tests/io/test_paraview.sh.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -11,9 +13,11 @@
 
 #include "cli_fixture.hpp"
 #include "wearstep/io/checkpoint.hpp"
+#include "wearstep/io/export.hpp"
 
 using namespace wearstep;
 using namespace wearstep::test;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -24,190 +28,172 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-// A legacy VTK POLYDATA file in ASCII, read back: points, cells, and the named cell and point
-// fields (scalars and vectors), each as a flat list of numbers.
-struct Vtk {
-  std::vector<double> points;
-  std::vector<long> polygons, vertices;
-  std::map<std::string, std::vector<double>> cell, point;
-};
-
-Vtk read_vtk(const std::string& path) {
-  std::istringstream in(slurp(path));
-  std::string line;
-  std::getline(in, line);
-  REQUIRE(line.rfind("# vtk DataFile", 0) == 0);
-  std::getline(in, line);  // title
-  Vtk v;
-  std::map<std::string, std::vector<double>>* fields = nullptr;
-  long rows = 0;
-  auto numbers = [&](long n, auto& out) {
-    for (long k = 0; k < n; ++k) {
-      typename std::remove_reference_t<decltype(out)>::value_type x;
-      REQUIRE(in >> x);
-      out.push_back(x);
-    }
-  };
-  std::string word, type;
-  while (in >> word) {
-    if (word == "ASCII" || word == "DATASET" || word == "POLYDATA") continue;
-    long n = 0, m = 0;
-    if (word == "POINTS") {
-      in >> n >> type;
-      numbers(3 * n, v.points);
-    } else if (word == "POLYGONS" || word == "VERTICES") {
-      in >> n >> m;
-      numbers(m, word == "POLYGONS" ? v.polygons : v.vertices);
-    } else if (word == "CELL_DATA" || word == "POINT_DATA") {
-      in >> rows;
-      fields = word == "CELL_DATA" ? &v.cell : &v.point;
-    } else if (word == "SCALARS") {
-      std::string name, components, table, table_name;
-      in >> name >> type >> components >> table >> table_name;
-      REQUIRE(fields != nullptr);
-      numbers(rows, (*fields)[name]);
-    } else if (word == "VECTORS") {
-      std::string name;
-      in >> name >> type;
-      REQUIRE(fields != nullptr);
-      numbers(3 * rows, (*fields)[name]);
-    } else {
-      FAIL("unexpected word in " << path << ": " << word);
-    }
-  }
-  return v;
+const ExportArray& field(const std::vector<ExportArray>& list, const std::string& name) {
+  for (const ExportArray& a : list)
+    if (a.name == name) return a;
+  FAIL("no field " << name);
+  throw;
 }
 
-// Written with 9 significant digits: equal to that, or to a floor for values near zero.
-bool close(double written, double expected, double floor) {
-  return std::abs(written - expected) <= 1e-8 * std::abs(expected) + floor;
-}
+// Computed here from the definitions, in another order than the exporter: equal to rounding.
+bool close(double got, double expected) { return std::abs(got - expected) <= 1e-13 * std::abs(expected) + 1e-300; }
 
 }  // namespace
 
-TEST_CASE("export: VTK fields equal their definitions from the checkpoint, XDMF points into it", "[run][export]") {
-  REQUIRE(run_cli("init " + source_path("tests/cases/tiny.ini") + " -o " + scratch("e0.h5") + " --quiet").exit_code == 0);
-  REQUIRE(run_cli("step " + scratch("e0.h5") + " -o " + scratch("e1.h5") + " --quiet").exit_code == 0);
-  const State s = read_checkpoint(scratch("e1.h5"));
-  REQUIRE(run_cli("export " + scratch("e1.h5") + " -o " + scratch("vtk")).exit_code == 0);
+TEST_CASE("export: mesh fields equal their definitions from the checkpoint, in the bowl and the blade frame", "[run][export]") {
+  REQUIRE(run_cli("init " + source_path("tests/cases/tiny.ini") + " -o " + scratch("m0.h5") + " --quiet").exit_code == 0);
+  REQUIRE(run_cli("step " + scratch("m0.h5") + " -o " + scratch("m05.h5") + " --until 0.5 --quiet").exit_code == 0);
+  const State s = read_checkpoint(scratch("m05.h5"));
   const auto& V = s.blade.V_m;
   const auto& F = s.blade.F;
   const auto nf = static_cast<std::size_t>(F.rows()), nv = static_cast<std::size_t>(V.rows());
-  const double T = s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);  // the window so far
+  const double T = s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);
   REQUIRE(T > 0.0);
-
-  // Blade: the vertices turned to the blade's angle about z, the triangles, and each field.
-  const Vtk blade = read_vtk(scratch("vtk/blade.vtk"));
-  REQUIRE(blade.points.size() == 3 * nv);
   const double c = std::cos(s.blade.angle_rad), sn = std::sin(s.blade.angle_rad);
-  double worst_point = 0.0;
+  REQUIRE(std::abs(sn) > 0.05);  // a turned blade: the two frames differ
+
+  const ExportMesh bowl = blade_export_mesh(s, ExportFrame::bowl);
+  const ExportMesh own = blade_export_mesh(s, ExportFrame::blade);
+  REQUIRE(bowl.point_count() == nv);
+  REQUIRE(bowl.cell_count() == nf);
+  int off = 0;
   for (std::size_t v = 0; v < nv; ++v) {
     const auto i = static_cast<Eigen::Index>(v);
-    const Vec3 expected(c * V(i, 0) - sn * V(i, 1), sn * V(i, 0) + c * V(i, 1), V(i, 2));
-    worst_point = std::max(worst_point, (Vec3(blade.points[3 * v], blade.points[3 * v + 1], blade.points[3 * v + 2]) - expected).norm());
+    const double expected[3] = {c * V(i, 0) - sn * V(i, 1), sn * V(i, 0) + c * V(i, 1), V(i, 2)};
+    for (int k = 0; k < 3; ++k) {
+      off += close(bowl.points_m[3 * v + k], expected[k]) ? 0 : 1;
+      off += own.points_m[3 * v + k] == V(i, k) ? 0 : 1;
+    }
   }
-  CHECK(worst_point < 1e-11);  // 9 digits of coordinates below 0.01 m
-  REQUIRE(blade.polygons.size() == 4 * nf);
-  int wrong_corners = 0;
-  for (std::size_t f = 0; f < nf; ++f) {
-    wrong_corners += blade.polygons[4 * f] == 3 ? 0 : 1;
-    for (int k = 0; k < 3; ++k) wrong_corners += blade.polygons[4 * f + 1 + k] == F(static_cast<Eigen::Index>(f), k) ? 0 : 1;
-  }
-  CHECK(wrong_corners == 0);
+  CHECK(off == 0);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) off += bowl.cells[3 * f + k] == F(static_cast<Eigen::Index>(f), k) ? 0 : 1;
+  CHECK(off == 0);
+
   const auto& t = s.tally;
   std::map<std::string, std::vector<double>> expected;
+  int untouched = 0;
   for (std::size_t f = 0; f < nf; ++f) {
     const auto i = static_cast<Eigen::Index>(f);
     const Vec3 a = V.row(F(i, 0)).transpose(), b = V.row(F(i, 1)).transpose(), d = V.row(F(i, 2)).transpose();
     const double area = 0.5 * (b - a).cross(d - a).norm();
+    const bool touched = t.contact_time_s[f] > 0;
+    untouched += touched ? 0 : 1;
     expected["shear_power_W"].push_back(t.shear_energy_J[f] / T);
     expected["shear_power_density_W_m2"].push_back(t.shear_energy_J[f] / T / area);
     expected["slip_power_W"].push_back(t.slip_energy_J[f] / T);
     expected["pressure_Pa"].push_back(t.normal_impulse_N_s[f] / T / area);
-    expected["sliding_speed_m_s"].push_back(t.contact_time_s[f] > 0 ? t.sliding_distance_m[f] / t.contact_time_s[f] : 0.0);
-    expected["wear_depth_m"].push_back(s.wear.last_depth_m[f]);
+    expected["sliding_speed_m_s"].push_back(touched ? t.sliding_distance_m[f] / t.contact_time_s[f] : 0.0);
+    expected["touched"].push_back(touched ? 1.0 : 0.0);
+    expected["last_erosion_depth_m"].push_back(s.wear.last_depth_m[f]);
     expected["contact_steps"].push_back(static_cast<double>(t.contact_steps[f]));
     expected["contacts_started"].push_back(static_cast<double>(t.contacts_started[f]));
   }
-  double largest_shear = 0.0;
-  for (double p : expected["shear_power_W"]) largest_shear = std::max(largest_shear, p);
-  REQUIRE(largest_shear > 0.0);  // the window touched the blade: the fields are not all zero
+  CHECK(untouched > 0);           // some triangles untouched: the 0 and the flag are tested
+  CHECK(untouched < int(nf));     // and some touched
   for (const auto& [name, values] : expected) {
     INFO(name);
-    REQUIRE(blade.cell.count(name) == 1);
-    const std::vector<double>& got = blade.cell.at(name);
-    REQUIRE(got.size() == nf);
-    int off = 0;
-    for (std::size_t f = 0; f < nf; ++f) off += close(got[f], values[f], 1e-300) ? 0 : 1;
-    CHECK(off == 0);
+    const ExportArray& got = field(bowl.cell_data, name);
+    REQUIRE(got.values.size() == nf);
+    int wrong = 0;
+    for (std::size_t f = 0; f < nf; ++f) wrong += close(got.values[f], values[f]) ? 0 : 1;
+    CHECK(wrong == 0);
+    CHECK(got.values == field(own.cell_data, name).values);  // fields do not depend on the frame
   }
-  REQUIRE(blade.point.count("cumulative_wear_depth_m") == 1);
-  REQUIRE(blade.point.at("cumulative_wear_depth_m").size() == nv);
-  int wrong_depths = 0;
-  for (std::size_t v = 0; v < nv; ++v)
-    wrong_depths += close(blade.point.at("cumulative_wear_depth_m")[v], s.wear.vertex_depth_m[v], 1e-300) ? 0 : 1;
-  CHECK(wrong_depths == 0);
+  CHECK(field(bowl.cell_data, "touched").integer);
+  CHECK(field(bowl.point_data, "cumulative_wear_depth_m").values == s.wear.vertex_depth_m);
 
-  // Particles: positions and velocities of the checkpoint, and the cylindrical components from
-  // their definition: e_r = (x, y, 0) / sqrt(x^2 + y^2), e_theta = e_z x e_r.
-  const Vtk particles = read_vtk(scratch("vtk/particles.vtk"));
+  // Particles: positions and vectors turned by -angle in the blade frame; cylindrical components
+  // from e_r = (x, y, 0) / sqrt(x^2 + y^2), e_theta = e_z x e_r, the same in both frames.
+  const ExportMesh pb = particle_export_mesh(s, ExportFrame::bowl);
+  const ExportMesh pf = particle_export_mesh(s, ExportFrame::blade);
   const auto& P = s.particles;
   const std::size_t np = P.size();
-  REQUIRE(particles.points.size() == 3 * np);
-  REQUIRE(particles.vertices.size() == 2 * np);
-  for (const char* name : {"radius_m", "id", "v_radial_m_s", "v_tangential_m_s", "v_vertical_m_s", "spin_rad_s"})
-    REQUIRE(particles.point.count(name) == 1);
-  REQUIRE(particles.point.count("velocity_m_s") == 1);
-  const auto& pv = particles.point;
-  int off = 0;
+  REQUIRE(pb.point_count() == np);
+  REQUIRE(pb.cell_count() == np);
+  REQUIRE(pb.nodes_per_cell == 1);
+  off = 0;
   double v_max = 0.0;
   for (std::size_t i = 0; i < np; ++i) {
     const Vec3 x = P.x_m[i], v = P.v_m_s[i];
     v_max = std::max(v_max, v.norm());
     const double rho = std::hypot(x.x(), x.y());
     const Vec3 e_r(x.x() / rho, x.y() / rho, 0.0), e_t(-x.y() / rho, x.x() / rho, 0.0);
-    const double floor = 1e-8 * v.norm() + 1e-300;
+    const Vec3 x_blade(c * x.x() + sn * x.y(), -sn * x.x() + c * x.y(), x.z());
+    const Vec3 v_blade(c * v.x() + sn * v.y(), -sn * v.x() + c * v.y(), v.z());
     for (int k = 0; k < 3; ++k) {
-      off += close(particles.points[3 * i + k], x[k], 1e-300) ? 0 : 1;
-      off += close(pv.at("velocity_m_s")[3 * i + k], v[k], 1e-300) ? 0 : 1;
+      off += pb.points_m[3 * i + k] == x[k] ? 0 : 1;
+      off += close(pf.points_m[3 * i + k], x_blade[k]) ? 0 : 1;
+      off += field(pb.point_data, "velocity_m_s").values[3 * i + k] == v[k] ? 0 : 1;
+      off += std::abs(field(pf.point_data, "velocity_m_s").values[3 * i + k] - v_blade[k]) <= 1e-13 * v.norm() ? 0 : 1;
     }
-    off += close(pv.at("v_radial_m_s")[i], v.dot(e_r), floor) ? 0 : 1;
-    off += close(pv.at("v_tangential_m_s")[i], v.dot(e_t), floor) ? 0 : 1;
-    off += close(pv.at("v_vertical_m_s")[i], v.z(), 1e-300) ? 0 : 1;
-    off += close(pv.at("radius_m")[i], P.radius_m[i], 1e-300) ? 0 : 1;
-    off += pv.at("id")[i] == static_cast<double>(P.id[i]) ? 0 : 1;
-    off += close(pv.at("spin_rad_s")[i], P.omega_rad_s[i].norm(), 1e-300) ? 0 : 1;
-    // The three components are the whole velocity.
-    const double vr = pv.at("v_radial_m_s")[i], vt = pv.at("v_tangential_m_s")[i], vz = pv.at("v_vertical_m_s")[i];
-    off += std::abs(std::sqrt(vr * vr + vt * vt + vz * vz) - v.norm()) <= 1e-8 * v.norm() + 1e-300 ? 0 : 1;
+    const double floor = 1e-13 * v.norm();
+    off += std::abs(field(pb.point_data, "v_radial_m_s").values[i] - v.dot(e_r)) <= floor ? 0 : 1;
+    off += std::abs(field(pb.point_data, "v_tangential_m_s").values[i] - v.dot(e_t)) <= floor ? 0 : 1;
+    off += field(pb.point_data, "v_vertical_m_s").values[i] == v.z() ? 0 : 1;
+    off += field(pb.point_data, "radius_m").values[i] == P.radius_m[i] ? 0 : 1;
+    off += field(pb.point_data, "id").values[i] == static_cast<double>(P.id[i]) ? 0 : 1;
+    off += close(field(pb.point_data, "spin_rad_s").values[i], P.omega_rad_s[i].norm()) ? 0 : 1;
+    off += field(pf.point_data, "v_radial_m_s").values[i] == field(pb.point_data, "v_radial_m_s").values[i] ? 0 : 1;
   }
   CHECK(off == 0);
-  CHECK(v_max > 0.0);  // moving particles: the velocity checks compare something
+  CHECK(v_max > 0.0);
 
-  // XDMF: every HDF reference names the checkpoint and a dataset there with the stated row count;
-  // the shear power divides the stored energy by the same window time.
-  REQUIRE(run_cli("export " + scratch("e1.h5") + " -o " + scratch("xdmf") + " --format xdmf").exit_code == 0);
-  const std::string xdmf = slurp(scratch("xdmf/e1.xdmf"));
-  const std::regex ref("Dimensions=\"([0-9]+)[^\"]*\"[^>]*Format=\"HDF\">\\.\\./e1\\.h5:([^<]+)<");
-  const hid_t file = H5Fopen(scratch("e1.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  REQUIRE(file >= 0);
-  int refs = 0;
-  for (auto it = std::sregex_iterator(xdmf.begin(), xdmf.end(), ref); it != std::sregex_iterator(); ++it) {
-    const std::string dataset = (*it)[2];
-    INFO(dataset);
-    REQUIRE(H5Lexists(file, dataset.c_str(), H5P_DEFAULT) > 0);
-    const hid_t d = H5Dopen2(file, dataset.c_str(), H5P_DEFAULT);
-    const hid_t space = H5Dget_space(d);
-    hsize_t dims[2] = {0, 0};
-    H5Sget_simple_extent_dims(space, dims, nullptr);
-    CHECK(std::to_string(dims[0]) == std::string((*it)[1]));
-    H5Sclose(space);
-    H5Dclose(d);
-    ++refs;
+  const ExportStamp stamp = export_stamp(s);
+  CHECK(stamp.time_s == s.clock.time_s);
+  CHECK(stamp.step_index == 0);
+  CHECK(stamp.window_fraction == Approx(0.5).margin(0.01));
+}
+
+TEST_CASE("export: a run folder, --force, names that collide, and --check of a moved .h5", "[run][export]") {
+  const std::string run = scratch("xrun");
+  fs::create_directories(run);
+  REQUIRE(run_cli("init " + source_path("tests/cases/tiny.ini") + " -o " + run + "/step-000.h5 --quiet").exit_code == 0);
+  REQUIRE(run_cli("run " + run + "/step-000.h5 --steps 2 --dir " + run + " --quiet").exit_code == 0);
+  const std::string out = scratch("xout");
+  const Run first = run_cli("export " + run + " -o " + out + " --format all");
+  INFO(first.output);
+  REQUIRE(first.exit_code == 0);
+  for (const char* f : {"step-000-blade.vtp", "step-002-particles.vtp", "blade.pvd", "particles.pvd", "step-001-blade.xdmf",
+                        "step-001-particles.xdmf", "step-001.xdmf.h5", "blade-series.xdmf", "particles-series.xdmf"})
+    CHECK(fs::exists(fs::path(out) / f));
+  // The collection lists the three checkpoints in simulated time, with their step indices.
+  const std::string pvd = slurp(out + "/blade.pvd");
+  const std::regex entry("timestep=\"([^\"]+)\" part=\"0\" step_index=\"([0-9]+)\"[^>]*file=\"([^\"]+)\"");
+  std::vector<std::string> files;
+  double last_t = -1.0;
+  int step = 0;
+  for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), entry); it != std::sregex_iterator(); ++it, ++step) {
+    const double t = std::stod((*it)[1]);
+    CHECK(t > last_t);
+    last_t = t;
+    CHECK(std::stoi((*it)[2]) == step);
+    files.push_back((*it)[3]);
   }
-  H5Fclose(file);
-  CHECK(refs >= 10);
-  std::smatch m;
-  REQUIRE(std::regex_search(xdmf, m, std::regex("Name=\"shear_power_W\"[^>]*>\\s*<DataItem ItemType=\"Function\" Function=\"\\$0 / ([^\"]+)\"")));
-  CHECK(std::stod(m[1]) == T);  // written with 17 digits: exact
+  CHECK(files == std::vector<std::string>{"step-000-blade.vtp", "step-001-blade.vtp", "step-002-blade.vtp"});
+  CHECK(last_t == read_checkpoint(run + "/step-002.h5").clock.time_s);
+
+  const Run again = run_cli("export " + run + " -o " + out + " --format all");
+  CHECK(again.exit_code == 1);
+  CHECK_THAT(again.output, Catch::Matchers::Contains("exists; use --force to overwrite"));
+  CHECK(run_cli("export " + run + " -o " + out + " --format all --force").exit_code == 0);
+  // A folder of exports holds no checkpoints (its *.xdmf.h5 files are passed over): refused.
+  const Run exports = run_cli("export " + out + " -o " + scratch("xout3"));
+  CHECK(exports.exit_code == 1);
+  CHECK_THAT(exports.output, Catch::Matchers::Contains("holds no checkpoints"));
+
+  fs::create_directories(scratch("other"));
+  fs::copy_file(run + "/step-001.h5", scratch("other/step-001.h5"));
+  const Run twice = run_cli("export " + run + " " + scratch("other/step-001.h5") + " -o " + scratch("xout2"));
+  CHECK(twice.exit_code == 1);
+  CHECK_THAT(twice.output, Catch::Matchers::Contains("have the same name"));
+  CHECK(!fs::exists(scratch("xout2/blade.pvd")));
+
+  CHECK(run_cli("export --check " + out + "/step-001-blade.xdmf").exit_code == 0);
+  fs::rename(out + "/step-001.xdmf.h5", scratch("moved.xdmf.h5"));
+  const Run moved = run_cli("export --check " + out + "/step-001-blade.xdmf");
+  CHECK(moved.exit_code == 1);
+  CHECK_THAT(moved.output, Catch::Matchers::Contains("step-001.xdmf.h5', which is not at"));
+  CHECK(run_cli("export " + run + " -o " + out + " --format nope").exit_code == 2);
+  CHECK(run_cli("export " + run + " -o " + out + " --frame nope").exit_code == 2);
 }
