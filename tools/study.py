@@ -40,7 +40,15 @@ import subprocess
 import sys
 import time
 
-import numpy as np
+try:
+    import numpy as np
+    import h5py  # noqa: F401  (imported where used; checked here so a missing one is one line)
+    import matplotlib  # noqa: F401
+except ImportError as e:
+    print(f"study.py: error: {sys.executable} cannot import {e.name or e}; run the script with "
+          "Debian's /usr/bin/python3 and install its packages: apt-get install python3-h5py "
+          "python3-matplotlib python3-numpy", file=sys.stderr)
+    sys.exit(1)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # WEARSTEP_BIN: a copy of the binary, so that a rebuild during a long study does not change it.

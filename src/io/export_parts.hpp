@@ -1,5 +1,6 @@
 #pragma once
 // What the export writers share (private to src/io).
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,6 +14,13 @@ namespace wearstep::export_parts {
 // the tallied energies divided by it.
 inline double window_time_s(const State& s) {
   return s.clock.dt_s * static_cast<double>(s.clock.window_steps_done);
+}
+
+// A double in 17 significant digits: read back exactly (times in the collections).
+inline std::string exact_number(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
 }
 
 // The meshes' points, cells and fields in one HDF5 file, /NAME/points_m, /NAME/cells,

@@ -29,19 +29,13 @@ struct Exported {
   std::size_t blade_cells = 0, particles = 0;
 };
 
-std::string number(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
-
 void write_pvd(const std::string& path, const std::vector<Exported>& list, const std::string& part) {
   std::ofstream o(path);
   if (!o) throw Error("cannot write " + path);
   o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n<Collection>\n";
   for (const Exported& e : list)
-    o << "<DataSet timestep=\"" << number(e.stamp.time_s) << "\" part=\"0\" step_index=\"" << e.stamp.step_index
-      << "\" window_fraction=\"" << number(e.stamp.window_fraction) << "\" file=\"" << e.stem << "-" << part << ".vtp\"/>\n";
+    o << "<DataSet timestep=\"" << exact_number(e.stamp.time_s) << "\" part=\"0\" step_index=\"" << e.stamp.step_index
+      << "\" window_fraction=\"" << exact_number(e.stamp.window_fraction) << "\" file=\"" << e.stem << "-" << part << ".vtp\"/>\n";
   o << "</Collection>\n</VTKFile>\n";
   o.close();
   if (!o) throw Error("cannot write " + path);
@@ -123,7 +117,7 @@ std::vector<std::string> export_checkpoints(const std::vector<std::string>& chec
   for (std::size_t i = 1; i < done.size(); ++i)
     if (done[i].stamp.time_s == done[i - 1].stamp.time_s)
       throw Error("checkpoints '" + done[i - 1].source + "' and '" + done[i].source + "' have the same simulated time " +
-                  number(done[i].stamp.time_s) + " s; a time series needs distinct times (export them to separate folders)");
+                  exact_number(done[i].stamp.time_s) + " s; a time series needs distinct times (export them to separate folders)");
   if (opt.vtk) {
     write_pvd((dir / "blade.pvd").string(), done, "blade");
     write_pvd((dir / "particles.pvd").string(), done, "particles");

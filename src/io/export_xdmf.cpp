@@ -50,12 +50,6 @@ void write_dataset(const H5Out& out, hid_t file, const std::string& name, const 
     out.check(H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "cannot write dataset " + name);
 }
 
-std::string number(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
-
 std::string item(const std::string& h5, const std::string& dataset, std::size_t rows, std::size_t cols, bool integer) {
   return "<DataItem Dimensions=\"" + std::to_string(rows) + " " + std::to_string(cols) + "\" NumberType=\"" +
          (integer ? "Int" : "Float") + "\" Precision=\"8\" Format=\"HDF\">" + h5 + ":" + dataset + "</DataItem>";
@@ -91,7 +85,7 @@ std::string xdmf_grid(const ExportMesh& m, const std::string& h5_name, const std
   const std::string g = "/" + m.name;
   const std::size_t npc = static_cast<std::size_t>(m.nodes_per_cell);
   o << "<Grid Name=\"" << grid_name << "\" GridType=\"Uniform\">\n";
-  if (time_s) o << "  <Time Value=\"" << number(*time_s) << "\"/>\n";
+  if (time_s) o << "  <Time Value=\"" << exact_number(*time_s) << "\"/>\n";
   o << "  <Topology TopologyType=\"" << (npc == 1 ? "Polyvertex" : "Triangle") << "\" NumberOfElements=\"" << m.cell_count()
     << "\" NodesPerElement=\"" << npc << "\">\n    " << item(h5_name, g + "/cells", m.cell_count(), npc, true)
     << "\n  </Topology>\n";

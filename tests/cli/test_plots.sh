@@ -116,6 +116,12 @@ if grep -q "/usr/bin/python3" "$tmp/no-matplotlib.err" && grep -q "python3-matpl
 else
     bad "missing matplotlib: $(cat "$tmp/no-matplotlib.err")"
 fi
+PYTHONPATH="$tmp/nomatplotlib" "$py" "$here/tools/study.py" --help >"$tmp/study.out" 2>"$tmp/study.err"
+if [ $? -eq 1 ] && [ "$(wc -l <"$tmp/study.err")" -eq 1 ] && grep -q "python3-matplotlib" "$tmp/study.err"; then
+    ok "study.py without matplotlib: one line naming the packages"
+else
+    bad "study.py without matplotlib: $(head -c 300 "$tmp/study.err")"
+fi
 if [ -e "$tmp/x.png" ]; then bad "an error run wrote a PNG"; else ok "error runs write no PNG"; fi
 
 # What the pictures show (figure contents, not only PNGs).

@@ -3,6 +3,8 @@
 // compressed) with a .pvd collection over the checkpoints, and XDMF (one grid per file, its
 // arrays in an HDF5 file beside it) with a temporal collection. docs/export.md describes the
 // files and every field. Writers throw Error naming the file when they cannot write.
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
