@@ -91,6 +91,11 @@ if(WEARSTEP_BUILD_TESTS)
   add_test(NAME plots COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/test_plots.sh $<TARGET_FILE:wearstep>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(plots PROPERTIES RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  # The ensemble workflow (workflow/Snakefile, Debian's snakemake) on the tiny case: dry runs of
+  # both targets, a real lifespan and sweep, resuming, and the one-member variant against step.
+  add_test(NAME workflow COMMAND bash ${PROJECT_SOURCE_DIR}/tests/workflow/test_workflow.sh $<TARGET_FILE:wearstep>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(workflow PROPERTIES RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "OMP_WAIT_POLICY=passive")
   # The speed-accuracy study tool (tools/study.py) on the tiny plan: binning, errors, chart.
   add_test(NAME study COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/study.py selftest --threads 2
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

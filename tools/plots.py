@@ -87,6 +87,8 @@ class Checkpoint:
             self.dt = float(self._get("/run/dt_s"))
             self.steps_done = int(self._get("/run/window_steps_done"))
             self.steps_total = int(self._get("/run/window_steps_total"))
+            # A tally pooled from an ensemble (wearstep erode) sums its members' windows.
+            self.members = max(1, int(f["/tally/members"][()])) if "/tally/members" in f else 1
             self.x = self._get("/particles/x_m")
             self.v = self._get("/particles/v_m_s")
             self.r = self._get("/particles/radius_m")
@@ -301,7 +303,7 @@ def cmd_maps(args):
     c = load_all([args.file])[0]
     n, area = tri_normals_areas(c.V, c.F)
     steps = c.steps_done if c.steps_done > 0 else 0
-    window_t = c.dt * steps
+    window_t = c.dt * steps * c.members
     t = c.tally
     with np.errstate(divide="ignore", invalid="ignore"):
         speed = np.where(t["contact_time_s"] > 0, t["sliding_distance_m"] / t["contact_time_s"],

@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake libeigen3-dev libhdf5-dev libboost-program-options-dev
           libcgal-dev libgmp-dev libmpfr-dev zlib1g-dev catch2 hdf5-tools
-          python3-h5py python3-matplotlib python3-numpy)
+          python3-h5py python3-matplotlib python3-numpy snakemake)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "wearstep/io/case.hpp"
+#include "wearstep/run/advance.hpp"
 #include "wearstep/sim/window.hpp"
 #include "wearstep/state/state.hpp"
 
@@ -23,19 +24,25 @@ int cmd_run(const std::vector<std::string>& args);
 int cmd_fork(const std::vector<std::string>& args);
 int cmd_diff(const std::vector<std::string>& args);
 int cmd_export(const std::vector<std::string>& args);
+int cmd_flow(const std::vector<std::string>& args);
+int cmd_erode(const std::vector<std::string>& args);
 
-// What `step` and `run` ask of one advance.
+// What `step`, `run` and `flow` ask of one advance.
 struct StepRequest {
   std::string out_path;
   double until = 1.0;
   long long max_steps = 0;
   bool force = false, quiet = false;
   bool brief = false;  // one summary line (run prints one per step)
+  bool erode = true;   // false: flow, the window alone (its erosion is left to `erode`)
   std::string command;
 };
-// Advances `s` (window, then erosion when the window completes) and writes req.out_path.
-// A rejected mesh is written beside the output as OUT.rejected.obj and reported by throwing.
+// Advances `s` (window, then erosion when the window completes, unless !req.erode) and writes
+// req.out_path. A rejected mesh is written beside the output as OUT.rejected.obj and reported by
+// throwing.
 void advance_and_write(const Case& c, const TimeStepInfo& ts, State& s, const StepRequest& req);
+// The lines `step` prints about an erosion: wear, mass balance, deepest wear, blade crossing.
+void print_erosion(const WearReport& wear, const BladeCrossing& crossing_next);
 
 // Prints progress to stderr: a rewritten line on a terminal, one line every few seconds
 // otherwise; nothing when quiet.
@@ -79,6 +86,10 @@ Provenance make_provenance(const std::string& command, double wall_time_s, const
 std::string join_command(const std::string& sub, const std::vector<std::string>& args);
 std::string format_duration(double seconds);
 double peak_memory_mib();
+
+// The body of `step` (erode = true) and `flow` (false): options --until, --max-steps, --force,
+// -o, the input checkpoint; `help_text` heads the --help.
+int window_subcommand(const char* name, const std::vector<std::string>& args, bool erode, const char* help_text);
 
 // Prints "  checkpoint: X MiB, Y bytes per particle, written in Z s" for a file just written.
 void print_checkpoint_size(const std::string& path, std::size_t particles, double write_s);

@@ -13,6 +13,7 @@
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
 #include "wearstep/sim/diagnostics.hpp"
+#include "wearstep/run/pool_members.hpp"
 #include "wearstep/sim/window.hpp"
 
 namespace po = boost::program_options;
@@ -26,6 +27,7 @@ struct Hot {
   Vec3 centroid_m;
   double shear_power_W, slip_power_W, pressure_Pa, sliding_speed_m_s;
   std::int64_t contact_steps;
+  double rse_blocks, rse_members;  // relative standard error of S_E: batch means, between members
 };
 
 struct Summary {
@@ -33,6 +35,7 @@ struct Summary {
   Case c;
   std::int64_t particles = 0;
   double window_fraction = 0.0, window_elapsed_s = 0.0;
+  double pooled_s = 0.0;  // the tally's duration: elapsed, times the members of a pooled tally
   double bed_height_m = 0.0, kinetic_energy_J = 0.0;
   Overlaps overlaps;
   double mean_torque_N_m = 0.0, mean_power_W = 0.0;
@@ -44,7 +47,22 @@ struct Summary {
   std::int64_t triangles_touched = 0;
   double median_rse = NAN;          // median relative standard error of S_E over touched triangles
   double energy_share_rse_10 = NAN; // share of the shear energy on triangles with RSE < 10%
+  // The same from the spread between the members of a pooled tally (NaN unless members >= 2).
+  double median_rse_members = NAN, energy_share_rse_members_10 = NAN;
 };
+
+// Median of the values (none: left as it is) and the share of `total` in the energies of the
+// entries below 0.1.
+void median_and_share(std::vector<double> rse, const std::vector<double>& energy, double total, double& median,
+                      double& share) {
+  if (rse.empty()) return;
+  double good = 0.0;
+  for (std::size_t i = 0; i < rse.size(); ++i)
+    if (rse[i] < 0.1) good += energy[i];
+  std::nth_element(rse.begin(), rse.begin() + static_cast<long>(rse.size() / 2), rse.end());
+  median = rse[rse.size() / 2];
+  share = good / total;
+}
 
 
 
@@ -60,7 +78,8 @@ Summary summarise(const std::string& path, const State& s) {
   m.bed_height_m = bed_height_m(s.particles, 2.0 * m.c.particles.d_max_m);
   m.kinetic_energy_J = kinetic_energy_J(s.particles);
   m.overlaps = largest_overlaps(m.c, s);
-  const double T = m.window_elapsed_s;
+  m.pooled_s = m.window_elapsed_s * static_cast<double>(std::max<std::int64_t>(1, s.tally.members));
+  const double T = m.pooled_s;
   if (T > 0) {
     m.mean_torque_N_m = k.torque_impulse_N_m_s / T;
     m.mean_power_W = k.blade_energy_J / T;
@@ -76,21 +95,26 @@ Summary summarise(const std::string& path, const State& s) {
   m.volume_m3 = mesh_volume_m3(s.blade.V_m, s.blade.F);
   m.original_volume_m3 = mesh_volume_m3(s.blade.V_original_m, s.blade.F);
   if (t.blocks_done >= 2) {
-    std::vector<double> rse;
-    double good = 0.0;
+    std::vector<double> rse, energy;
     for (std::size_t f = 0; f < t.shear_energy_J.size(); ++f) {
       if (!(t.shear_energy_J[f] > 0.0)) continue;
       const double e = shear_power_relative_error(t, f);
       if (std::isnan(e)) continue;  // energy only in the open block
       rse.push_back(e);
-      if (e < 0.1) good += t.shear_energy_J[f];
+      energy.push_back(t.shear_energy_J[f]);
     }
     m.triangles_touched = static_cast<std::int64_t>(rse.size());
-    if (!rse.empty()) {
-      std::nth_element(rse.begin(), rse.begin() + static_cast<long>(rse.size() / 2), rse.end());
-      m.median_rse = rse[rse.size() / 2];
-      m.energy_share_rse_10 = good / m.shear_energy_J;
+    median_and_share(rse, energy, m.shear_energy_J, m.median_rse, m.energy_share_rse_10);
+  }
+  if (t.members >= 2) {
+    std::vector<double> rse, energy;
+    for (std::size_t f = 0; f < t.shear_energy_J.size(); ++f) {
+      const double e = shear_power_relative_error_between_members(t, f);
+      if (std::isnan(e)) continue;
+      rse.push_back(e);
+      energy.push_back(t.shear_energy_J[f]);
     }
+    median_and_share(rse, energy, m.shear_energy_J, m.median_rse_members, m.energy_share_rse_members_10);
   }
   std::vector<int> order(t.shear_energy_J.size());
   std::iota(order.begin(), order.end(), 0);
@@ -110,6 +134,8 @@ Summary summarise(const std::string& path, const State& s) {
     h.pressure_Pa = t.normal_impulse_N_s[f] / T / area;
     h.sliding_speed_m_s = t.contact_time_s[f] > 0 ? t.sliding_distance_m[f] / t.contact_time_s[f] : 0.0;
     h.contact_steps = t.contact_steps[f];
+    h.rse_blocks = shear_power_relative_error(t, static_cast<std::size_t>(f));
+    h.rse_members = shear_power_relative_error_between_members(t, static_cast<std::size_t>(f));
     m.hottest.push_back(h);
   }
   return m;
@@ -152,19 +178,23 @@ void print_text(const Summary& m, const State& s) {
   std::printf("largest overlap %.3g um (particle %.3g, floor %.3g, wall %.3g, blade %.3g um)\n",
               m.overlaps.largest_m() * 1e6, m.overlaps.particle_m * 1e6, m.overlaps.floor_m * 1e6,
               m.overlaps.cylinder_m * 1e6, m.overlaps.blade_m * 1e6);
+  if (s.tally.members >= 2)
+    std::printf("ensemble        the tally, blade energy and torque impulse pool %lld members of %.4g s each (%.4g s)\n",
+                static_cast<long long>(s.tally.members), m.window_elapsed_s, m.pooled_s);
   std::printf("blade           mean torque %.4g N m, mean power %.4g W over %.4g s (%zu samples stored)\n",
-              m.mean_torque_N_m, m.mean_power_W, m.window_elapsed_s, s.series.time_s.size());
+              m.mean_torque_N_m, m.mean_power_W, m.pooled_s, s.series.time_s.size());
   std::printf("tally           %zu triangles: shear energy %.4g J (%.4g W), slip energy %.4g J, normal impulse %.4g N s,\n"
               "                %lld contact-steps, %lld contacts started\n",
               s.tally.shear_energy_J.size(), m.shear_energy_J,
-              m.window_elapsed_s > 0 ? m.shear_energy_J / m.window_elapsed_s : 0.0, m.slip_energy_J,
+              m.pooled_s > 0 ? m.shear_energy_J / m.pooled_s : 0.0, m.slip_energy_J,
               m.normal_impulse_N_s, static_cast<long long>(m.contact_steps), static_cast<long long>(m.contacts_started));
   if (!m.hottest.empty()) {
-    std::printf("hottest         triangle   centroid x,y,z (mm)        shear W    pressure Pa  slide m/s  contact-steps\n");
+    std::printf("hottest         triangle   centroid x,y,z (mm)        shear W    pressure Pa  slide m/s  contact-steps"
+                "  rel. error: blocks  members\n");
     for (const Hot& h : m.hottest) {
-      std::printf("                %8d   %7.2f %6.2f %6.2f   %10.4g %12.4g %10.4g %10lld\n", h.triangle,
+      std::printf("                %8d   %7.2f %6.2f %6.2f   %10.4g %12.4g %10.4g %10lld %13.3g %8.3g\n", h.triangle,
                   h.centroid_m.x() * 1e3, h.centroid_m.y() * 1e3, h.centroid_m.z() * 1e3, h.shear_power_W, h.pressure_Pa,
-                  h.sliding_speed_m_s, static_cast<long long>(h.contact_steps));
+                  h.sliding_speed_m_s, static_cast<long long>(h.contact_steps), h.rse_blocks, h.rse_members);
     }
   }
   const auto& w = s.wear;
@@ -186,6 +216,10 @@ void print_text(const Summary& m, const State& s) {
                 "                %.1f%% of the shear energy on triangles known to better than 10%%\n",
                 static_cast<long long>(m.triangles_touched), static_cast<long long>(s.tally.blocks_done),
                 static_cast<long long>(tally_blocks), m.median_rse, 100.0 * m.energy_share_rse_10);
+    if (s.tally.members >= 2)
+      std::printf("                between the %lld members (independent samples): median %.3g, %.1f%% of the shear "
+                  "energy known to better than 10%%\n",
+                  static_cast<long long>(s.tally.members), m.median_rse_members, 100.0 * m.energy_share_rse_members_10);
   }
   const auto& p = s.provenance;
   std::printf("content hash    %s\n", m.content_hash.c_str());
@@ -193,6 +227,13 @@ void print_text(const Summary& m, const State& s) {
   if (!p.lineage.empty()) {
     std::printf("lineage         back to step 0, oldest first (content hash, command):\n");
     std::istringstream in(p.lineage);
+    std::string line;
+    while (std::getline(in, line))
+      if (!line.empty()) std::printf("                %s\n", line.c_str());
+  }
+  if (!p.members.empty()) {
+    std::printf("members         pooled by erode, first (whose particles carry on) first:\n");
+    std::istringstream in(p.members);
     std::string line;
     while (std::getline(in, line))
       if (!line.empty()) std::printf("                %s\n", line.c_str());
@@ -213,7 +254,8 @@ void print_json(const Summary& m, const State& s) {
   o << "  \"step\": " << k.windows_done << ",\n";
   o << "  \"window\": {\"steps_done\": " << k.window_steps_done << ", \"steps_total\": " << k.window_steps_total
     << ", \"fraction\": " << num(m.window_fraction) << ", \"dt_s\": " << num(k.dt_s)
-    << ", \"elapsed_s\": " << num(m.window_elapsed_s) << "},\n";
+    << ", \"elapsed_s\": " << num(m.window_elapsed_s) << ", \"members\": " << std::max<std::int64_t>(1, s.tally.members)
+    << ", \"pooled_s\": " << num(m.pooled_s) << "},\n";
   o << "  \"time_s\": " << num(k.time_s) << ",\n  \"blade_angle_rad\": " << num(s.blade.angle_rad) << ",\n";
   o << "  \"particles\": " << m.particles << ",\n";
   {
@@ -239,7 +281,7 @@ void print_json(const Summary& m, const State& s) {
   o << "  \"tally\": {\"shear_energy_J\": " << num(m.shear_energy_J) << ", \"slip_energy_J\": " << num(m.slip_energy_J)
     << ", \"normal_impulse_N_s\": " << num(m.normal_impulse_N_s) << ", \"contact_steps\": " << m.contact_steps
     << ", \"contacts_started\": " << m.contacts_started << ", \"mean_shear_power_W\": "
-    << num(m.window_elapsed_s > 0 ? m.shear_energy_J / m.window_elapsed_s : 0.0) << "},\n";
+    << num(m.pooled_s > 0 ? m.shear_energy_J / m.pooled_s : 0.0) << "},\n";
   const auto& w = s.wear;
   o << "  \"wear\": {\"alpha_m_per_W\": " << num(w.alpha_m_per_W) << ", \"alpha_calibrated\": "
     << (w.alpha_calibrated ? "true" : "false") << ", \"erosions\": " << w.window.size()
@@ -255,14 +297,19 @@ void print_json(const Summary& m, const State& s) {
   o << "},\n";
   o << "  \"statistics\": {\"closed_blocks\": " << s.tally.blocks_done << ", \"blocks_per_window\": " << tally_blocks
     << ", \"triangles_touched\": " << m.triangles_touched << ", \"median_relative_error\": "
-    << num(m.median_rse) << ", \"energy_share_error_below_10pct\": " << num(m.energy_share_rse_10) << "},\n";
+    << num(m.median_rse) << ", \"energy_share_error_below_10pct\": " << num(m.energy_share_rse_10)
+    << ", \"members\": " << std::max<std::int64_t>(1, s.tally.members) << ", \"median_relative_error_between_members\": "
+    << num(m.median_rse_members) << ", \"energy_share_error_below_10pct_between_members\": "
+    << num(m.energy_share_rse_members_10) << "},\n";
   o << "  \"hottest_triangles\": [";
   for (std::size_t i = 0; i < m.hottest.size(); ++i) {
     const Hot& h = m.hottest[i];
     o << (i ? ",\n" : "\n") << "    {\"triangle\": " << h.triangle << ", \"centroid_m\": [" << num(h.centroid_m.x()) << ", "
       << num(h.centroid_m.y()) << ", " << num(h.centroid_m.z()) << "], \"shear_power_W\": " << num(h.shear_power_W)
       << ", \"slip_power_W\": " << num(h.slip_power_W) << ", \"pressure_Pa\": " << num(h.pressure_Pa)
-      << ", \"sliding_speed_m_s\": " << num(h.sliding_speed_m_s) << ", \"contact_steps\": " << h.contact_steps << "}";
+      << ", \"sliding_speed_m_s\": " << num(h.sliding_speed_m_s) << ", \"contact_steps\": " << h.contact_steps
+      << ", \"relative_error\": " << num(h.rse_blocks) << ", \"relative_error_between_members\": " << num(h.rse_members)
+      << "}";
   }
   o << (m.hottest.empty() ? "],\n" : "\n  ],\n");
   o << "  \"content_hash\": \"" << m.content_hash << "\",\n";
@@ -270,6 +317,19 @@ void print_json(const Summary& m, const State& s) {
     << ", \"chain\": [";
   {
     std::istringstream in(p.lineage);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const auto space = line.find(' ');
+      o << (first ? "" : ", ") << "{\"content_hash\": \"" << line.substr(0, space) << "\", \"command\": \""
+        << json_escape(space == std::string::npos ? "" : line.substr(space + 1)) << "\"}";
+      first = false;
+    }
+  }
+  o << "], \"members\": [";
+  {
+    std::istringstream in(p.members);
     std::string line;
     bool first = true;
     while (std::getline(in, line)) {

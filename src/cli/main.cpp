@@ -18,6 +18,8 @@ const char* usage =
     "  wearstep init CASE.ini -o checkpoints/run/step-000.h5     place, settle and warm up the particles\n"
     "  wearstep step IN.h5 -o OUT.h5                             simulate one window, tally, erode the blade\n"
     "  wearstep run IN.h5 --steps 8 --dir DIR                    a lifespan: eight steps, one checkpoint each\n"
+    "  wearstep flow IN.h5 -o MEMBER.h5                          a window and its tally, not eroded (ensembles)\n"
+    "  wearstep erode MEMBER.h5 [MEMBER2.h5 ...] -o OUT.h5       pool members' tallies, erode the blade\n"
     "  wearstep inspect FILE.h5 [--json]                         summarise a checkpoint\n"
     "  wearstep fork IN.h5 -o OUT.h5 --set k=v [--seed S]        branch a run with changed parameters\n"
     "  wearstep diff A.h5 B.h5 [--json] [--tol X]                what differs between two checkpoints\n"
@@ -65,7 +67,9 @@ int main(int argc, char** argv) {
   if (sub == "fork") return cmd_fork(args);
   if (sub == "diff") return cmd_diff(args);
   if (sub == "export") return cmd_export(args);
-  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step, run, inspect, fork, diff or export; see wearstep --help)\n",
+  if (sub == "flow") return cmd_flow(args);
+  if (sub == "erode") return cmd_erode(args);
+  std::fprintf(stderr, "wearstep: unknown subcommand '%s' (expected init, step, flow, erode, run, inspect, fork, diff or export; see wearstep --help)\n",
                sub.c_str());
   return exit_usage;
 }

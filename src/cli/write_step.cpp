@@ -1,5 +1,6 @@
-// The part of `step` and `run` that advances a state by one window (or part of one), erodes the
-// blade, and writes the next checkpoint, with what the user should see of it.
+// The part of `step`, `run` and `flow` that advances a state by one window (or part of one),
+// erodes the blade (not for flow), and writes the next checkpoint, with what the user should see
+// of it; and the report of an erosion, which `erode` prints too.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -13,10 +14,30 @@
 
 namespace wearstep::cli {
 
+void print_erosion(const WearReport& x, const BladeCrossing& b) {
+  std::printf("  wear: alpha %.4g m/W%s, largest W_E %.4g mm, volume lost %.4g mm^3 (sum W_E A_E %.4g mm^3, ratio %.4f), "
+              "%d sub-steps, min quality %.3f\n",
+              x.alpha_m_per_W, x.calibrated_now ? " (calibrated now)" : "", x.max_wear_m * 1e3,
+              x.balance.volume_lost_m3 * 1e9, x.balance.expected_m3 * 1e9, x.balance.ratio, x.erosion.substeps,
+              x.erosion.min_quality);
+  std::printf("  deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm; mesh valid, volume %.6g mm^3\n",
+              x.max_vertex_depth_m * 1e3, x.max_vertex_depth_at_m.x() * 1e3, x.max_vertex_depth_at_m.y() * 1e3,
+              x.max_vertex_depth_at_m.z() * 1e3, x.check.volume_m3 * 1e9);
+  std::printf("  thinnest blade %.4g mm; the fastest particle reaches %.3g mm into it, %.2g of the %.3g mm that "
+              "would take it through\n",
+              b.thickness_m * 1e3, b.reach_m * 1e3, b.reach_m / b.limit_m, b.limit_m * 1e3);
+  if (b.reach_m > b.limit_m)
+    std::fprintf(stderr, "wearstep: warning: a fast particle could be pushed through the blade: "
+                         "the next step will refuse to start (stiffer springs or a smaller time step)\n");
+}
+
 void advance_and_write(const Case& c, const TimeStepInfo& ts, State& s, const StepRequest& req) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string parent = state_content_hash(s);
   const std::string lineage = s.provenance.lineage + parent + " " + s.provenance.command + "\n";
+  // The window in progress keeps the key of the checkpoint it started from; a new one starts here.
+  const std::string start_key =
+      s.clock.window_steps_done >= s.clock.window_steps_total ? window_start_key(s) : s.provenance.window_start_key;
   ProgressPrinter printer(req.quiet);
   WindowOptions opt;
   opt.until_fraction = req.until;
@@ -24,7 +45,8 @@ void advance_and_write(const Case& c, const TimeStepInfo& ts, State& s, const St
   opt.progress = std::ref(printer);
   AdvanceResult r;
   try {
-    r = advance(c, ts, s, opt);
+    if (req.erode) r = advance(c, ts, s, opt);
+    else r.window = flow_window(c, ts, s, opt);
   } catch (const MeshRejected& e) {
     printer.finish();
     const std::string rejected = req.out_path + ".rejected.obj";
@@ -36,6 +58,7 @@ void advance_and_write(const Case& c, const TimeStepInfo& ts, State& s, const St
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.provenance = make_provenance(req.command, wall, parent);
   s.provenance.lineage = lineage;
+  s.provenance.window_start_key = start_key;
   if (const auto dir = std::filesystem::path(req.out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
   const auto w0 = std::chrono::steady_clock::now();
   write_checkpoint(req.out_path, s, req.force);
@@ -45,10 +68,11 @@ void advance_and_write(const Case& c, const TimeStepInfo& ts, State& s, const St
   const WindowResult& w = r.window;
   const double contacts = static_cast<double>(w.counters.pair_contacts + w.counters.wall_contacts);
   const double particle_steps = static_cast<double>(w.steps) * static_cast<double>(s.particles.size());
-  std::printf("wrote %s: step %lld, window %.1f%% done, %lld time steps in %s\n", req.out_path.c_str(),
+  std::printf("wrote %s: step %lld, window %.1f%% done, %lld time steps in %s%s\n", req.out_path.c_str(),
               static_cast<long long>(s.clock.windows_done),
               100.0 * static_cast<double>(s.clock.window_steps_done) / static_cast<double>(s.clock.window_steps_total),
-              static_cast<long long>(w.steps), format_duration(wall).c_str());
+              static_cast<long long>(w.steps), format_duration(wall).c_str(),
+              erosion_pending(s) ? " (not eroded: wearstep erode it, with the other members of its window)" : "");
   if (!req.brief) {
     std::printf("  %.3f M particle-steps/s, %.3f M contacts/s (%.3g contacts per particle-step), %lld neighbour rebuilds\n",
                 particle_steps / w.loop_wall_s * 1e-6, contacts / w.loop_wall_s * 1e-6, contacts / particle_steps,
@@ -67,24 +91,7 @@ void advance_and_write(const Case& c, const TimeStepInfo& ts, State& s, const St
                   cs.worst_residual);
     }
   }
-  if (r.wear) {
-    const WearReport& x = *r.wear;
-    std::printf("  wear: alpha %.4g m/W%s, largest W_E %.4g mm, volume lost %.4g mm^3 (sum W_E A_E %.4g mm^3, ratio %.4f), "
-                "%d sub-steps, min quality %.3f\n",
-                x.alpha_m_per_W, x.calibrated_now ? " (calibrated now)" : "", x.max_wear_m * 1e3,
-                x.balance.volume_lost_m3 * 1e9, x.balance.expected_m3 * 1e9, x.balance.ratio, x.erosion.substeps,
-                x.erosion.min_quality);
-    std::printf("  deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm; mesh valid, volume %.6g mm^3\n",
-                x.max_vertex_depth_m * 1e3, x.max_vertex_depth_at_m.x() * 1e3, x.max_vertex_depth_at_m.y() * 1e3,
-                x.max_vertex_depth_at_m.z() * 1e3, x.check.volume_m3 * 1e9);
-    const BladeCrossing& b = r.crossing_next;
-    std::printf("  thinnest blade %.4g mm; the fastest particle reaches %.3g mm into it, %.2g of the %.3g mm that "
-                "would take it through\n",
-                b.thickness_m * 1e3, b.reach_m * 1e3, b.reach_m / b.limit_m, b.limit_m * 1e3);
-    if (b.reach_m > b.limit_m)
-      std::fprintf(stderr, "wearstep: warning: a fast particle could be pushed through the blade: "
-                           "the next step will refuse to start (stiffer springs or a smaller time step)\n");
-  }
+  if (r.wear) print_erosion(*r.wear, r.crossing_next);
 }
 
 }  // namespace wearstep::cli

@@ -129,6 +129,15 @@ class Reader {
     const RowCounts::Entry* e = counts_.find(tag);
     out.assign(e ? static_cast<std::size_t>(e->rows) : 0, zero_of<T>());
   }
+  template <class T>
+  void optional_scalar(const char* path, T& out, int since) {
+    if (version_ >= since) scalar(path, out);
+    else out = T{};
+  }
+  void optional_text(const char* path, std::string& out, int since) {
+    if (version_ >= since) text(path, out);
+    else out.clear();
+  }
   template <class E>
   void vecs(const char* path, std::vector<E>& out, const char* tag) {
     constexpr int n = E::RowsAtCompileTime;

@@ -5,7 +5,10 @@
 // State member it holds. The writer, the reader, the consistency check and the content hash are
 // visitors over this one list, so they cannot drift apart. A visitor has group(path),
 // array(path, v, tag), vecs(path, v, tag), optional_array(path, v, tag, since_version),
-// matrix(path, m, tag), scalar(path, x) and text(path, s).
+// matrix(path, m, tag), scalar(path, x), optional_scalar(path, x, since_version), text(path, s)
+// and optional_text(path, s, since_version). An optional entry is absent from files older than
+// its version and then reads as zero (or ""); the content hash leaves out an all-zero one, so
+// a state that does not use it hashes as it did before the entry existed.
 #include <cstddef>
 #include <map>
 #include <string>
@@ -83,6 +86,8 @@ void walk_trajectory(S& s, V& v) {
   v.array("/tally/shear_block_J", tally.shear_block_J, "triangles");
   v.array("/tally/shear_block_sq_J2", tally.shear_block_sq_J2, "triangles");
   v.scalar("/tally/blocks_done", tally.blocks_done);
+  v.optional_scalar("/tally/members", tally.members, 6);
+  v.optional_array("/tally/member_shear_m2_J2", tally.member_shear_m2_J2, "triangles", 6);
 
   auto& series = s.series;
   v.group("/series");
@@ -145,6 +150,8 @@ void walk_provenance(S& s, V& v) {
   v.text("/provenance/created_utc", p.created_utc);
   v.text("/provenance/command", p.command);
   v.text("/provenance/lineage", p.lineage);
+  v.optional_text("/provenance/window_start_key", p.window_start_key, 6);
+  v.optional_text("/provenance/members", p.members, 6);
 }
 
 // Row counts by tag, with the array that defined each (for the message).

@@ -183,7 +183,12 @@ class Writer {
     io_.check(H5Dwrite(d.get(), Dtype<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &value),
               std::string("cannot write dataset ") + path);
   }
+  template <class T>
+  void optional_scalar(const char* path, const T& value, int) {
+    scalar(path, value);
+  }
   void text(const char* path, const std::string& s) { write_text(io_, file_, path, s, false); }
+  void optional_text(const char* path, const std::string& s, int) { text(path, s); }
 
  private:
   const Io& io_;

@@ -24,7 +24,7 @@ std::uint64_t splitmix64_mix(std::uint64_t z) {
 
 class ContentHasher {
  public:
-  ContentHasher() { bytes("wearstep-state-hash-1"); }
+  explicit ContentHasher(std::string_view tag = "wearstep-state-hash-1") { bytes(tag); }
 
   void group(const char*) {}
   template <class T>
@@ -62,9 +62,16 @@ class ContentHasher {
     bytes(path);
     word(bits(x));
   }
+  template <class T>
+  void optional_scalar(const char* path, const T& x, int) {
+    if (x != T{}) scalar(path, x);
+  }
   void text(const char* path, const std::string& s) {
     bytes(path);
     bytes(s);
+  }
+  void optional_text(const char* path, const std::string& s, int) {
+    if (!s.empty()) text(path, s);
   }
 
   std::string hex() const {
@@ -107,10 +114,41 @@ class ContentHasher {
   std::uint64_t words_ = 0;
 };
 
+// The content hasher with the particle velocities left out and the case's window length
+// blanked: what fork --seed and a shorter member window change.
+class WindowStartHasher : public ContentHasher {
+ public:
+  WindowStartHasher() : ContentHasher("wearstep-window-start-key-1") {}
+  template <class E>
+  void vecs(const char* path, const std::vector<E>& v, const char* tag) {
+    if (std::string_view(path) != "/particles/v_m_s") ContentHasher::vecs(path, v, tag);
+  }
+  void text(const char* path, const std::string& s) {
+    if (std::string_view(path) != "/case/text") return ContentHasher::text(path, s);
+    // case_to_ini writes one "key = value" line per key; "window_revolutions" is time's alone.
+    std::string kept;
+    std::size_t start = 0;
+    while (start < s.size()) {
+      std::size_t end = s.find('\n', start);
+      end = end == std::string::npos ? s.size() : end + 1;
+      const std::string_view line(s.data() + start, end - start);
+      if (!line.starts_with("window_revolutions")) kept += line;
+      start = end;
+    }
+    ContentHasher::text(path, kept);
+  }
+};
+
 }  // namespace
 
 std::string state_content_hash(const State& state) {
   ContentHasher hasher;
+  checkpoint_io::walk_trajectory(state, hasher);
+  return hasher.hex();
+}
+
+std::string window_start_key(const State& state) {
+  WindowStartHasher hasher;
   checkpoint_io::walk_trajectory(state, hasher);
   return hasher.hex();
 }

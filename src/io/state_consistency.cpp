@@ -37,9 +37,12 @@ class SizeChecker {
   }
   template <class T>
   void scalar(const char*, const T&) {}
+  template <class T>
+  void optional_scalar(const char*, const T&, int) {}
   void text(const char* path, const std::string& s) {
     if (!problem && s.find('\0') != std::string::npos) problem = std::string(path) + " contains a NUL byte";
   }
+  void optional_text(const char* path, const std::string& s, int) { text(path, s); }
 
  private:
   void see(const char* path, std::size_t rows, const char* tag) {
@@ -132,6 +135,9 @@ std::optional<std::string> find_inconsistency(const State& s) {
       if (const std::int32_t vi = s.blade.F(f, c); vi < 0 || vi >= n_vertices)
         return "/blade/F face " + std::to_string(f) + " has vertex index " + std::to_string(vi) + ", the mesh has " +
                std::to_string(n_vertices) + " vertices";
+
+  if (s.tally.members < 0 || s.tally.members == 1)
+    return "/tally/members is " + std::to_string(s.tally.members) + ", expected 0 (one window's own tally) or 2 or more";
 
   const RunClock& clock = s.clock;
   if (clock.windows_done < 0) return "/run/step_index is negative";

@@ -52,20 +52,44 @@ void check_blade_crossing(const Case& c, const TimeStepInfo& ts, const State& s)
   throw Error(o.str());
 }
 
+bool erosion_pending(const State& s) {
+  const RunClock& k = s.clock;
+  const bool complete = k.window_steps_total > 0 && k.window_steps_done == k.window_steps_total;
+  return complete && k.windows_done > 0 && (s.wear.window.empty() || s.wear.window.back() != k.windows_done);
+}
+
+WindowResult flow_window(const Case& c, const TimeStepInfo& ts, State& s, const WindowOptions& options) {
+  if (erosion_pending(s)) {
+    throw Error("its window " + std::to_string(s.clock.windows_done) +
+                " is complete but the blade was not eroded yet (a flow member): run wearstep erode on it, "
+                "with the other members of its ensemble");
+  }
+  check_blade_crossing(c, ts, s);
+  return run_window(c, ts, s, options);
+}
+
+ErodeResult erode_window(const Case& c, const TimeStepInfo& ts, State& s) {
+  if (!erosion_pending(s)) throw Error("its window is not complete, or was eroded already: nothing to erode");
+  ErodeResult r;
+  try {
+    r.wear = erode_blade(c, s);
+  } catch (const WornThroughError& e) {
+    throw WornThroughError("the blade wears through at " + format_mm(e.position_m) + " (blade frame): " +
+                               format_mm(e.depth_m) + " of wear against " + format_mm(e.thickness_m) +
+                               " of material; no checkpoint written",
+                           e.vertex, e.position_m, e.thickness_m, e.depth_m);
+  }
+  r.crossing_next = blade_crossing(c, ts, s);
+  return r;
+}
+
 AdvanceResult advance(const Case& c, const TimeStepInfo& ts, State& s, const WindowOptions& options) {
   AdvanceResult result;
-  check_blade_crossing(c, ts, s);
-  result.window = run_window(c, ts, s, options);
+  result.window = flow_window(c, ts, s, options);
   if (result.window.window_complete) {
-    try {
-      result.wear = erode_blade(c, s);
-      result.crossing_next = blade_crossing(c, ts, s);
-    } catch (const WornThroughError& e) {
-      throw WornThroughError("the blade wears through at " + format_mm(e.position_m) + " (blade frame): " +
-                                 format_mm(e.depth_m) + " of wear against " + format_mm(e.thickness_m) +
-                                 " of material; no checkpoint written",
-                             e.vertex, e.position_m, e.thickness_m, e.depth_m);
-    }
+    ErodeResult e = erode_window(c, ts, s);
+    result.wear = std::move(e.wear);
+    result.crossing_next = e.crossing_next;
   }
   return result;
 }

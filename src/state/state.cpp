@@ -41,6 +41,8 @@ void Tally::resize(std::size_t n) {
   shear_block_J.assign(n, 0.0);
   shear_block_sq_J2.assign(n, 0.0);
   blocks_done = 0;
+  members = 0;
+  member_shear_m2_J2.clear();
 }
 
 void Tally::clear() { resize(shear_energy_J.size()); }

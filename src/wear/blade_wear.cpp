@@ -1,5 +1,6 @@
 #include "wearstep/wear/blade_wear.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -11,7 +12,10 @@ namespace wearstep {
 
 WearReport erode_blade(const Case& c, State& s) {
   WearReport r;
-  r.window_s = s.clock.dt_s * static_cast<double>(s.clock.window_steps_total);
+  // A tally pooled from an ensemble sums its members' equal windows (run/pool_members.hpp):
+  // its means are over their summed duration, which blade_energy_J then covers too.
+  r.window_s = s.clock.dt_s * static_cast<double>(s.clock.window_steps_total) *
+               static_cast<double>(std::max<std::int64_t>(1, s.tally.members));
   if (!(r.window_s > 0.0)) throw Error("the window has no duration: nothing to erode");
   const std::vector<double>& energy = c.wear.driver == "slip" ? s.tally.slip_energy_J : s.tally.shear_energy_J;
 

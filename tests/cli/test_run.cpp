@@ -216,11 +216,16 @@ TEST_CASE("every subcommand takes the common options --threads N and --quiet", "
   CHECK_THAT(diff.output, Catch::Matchers::StartsWith("equal"));
   REQUIRE(run("export " + d + "s0.h5 -o " + d + "vtk" + common1).exit_code == 0);
   CHECK(fs::exists(d + "vtk/blade.vtk"));
+  REQUIRE(run("flow " + d + "s0.h5 -o " + d + "m1.h5" + common2).exit_code == 0);
+  CHECK(read_checkpoint(d + "m1.h5").provenance.threads == 2);
+  REQUIRE(run("erode " + d + "m1.h5 -o " + d + "e1.h5" + common1).exit_code == 0);
+  CHECK(read_checkpoint(d + "e1.h5").provenance.threads == 1);
   // A negative thread count is refused by every one of them, naming the value.
   for (const std::string& cmd : {"init " + tiny_case() + " -o " + d + "never.h5", "step " + d + "s0.h5 -o " + d + "never.h5",
                                  "run " + d + "s0.h5 --steps 1 --dir " + d + "never", "fork " + d + "s0.h5 -o " + d + "never.h5",
                                  "inspect " + d + "s0.h5", "diff " + d + "s0.h5 " + d + "s0.h5",
-                                 "export " + d + "s0.h5 -o " + d + "never"}) {
+                                 "export " + d + "s0.h5 -o " + d + "never",
+                                 "flow " + d + "s0.h5 -o " + d + "never.h5", "erode " + d + "m1.h5 -o " + d + "never.h5"}) {
     const Run bad = run(cmd + " --threads -1 --quiet");
     INFO(cmd << ": " << bad.output);
     CHECK(bad.exit_code == 2);

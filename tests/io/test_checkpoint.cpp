@@ -130,6 +130,9 @@ State make_state(std::uint64_t seed) {
     s.tally.shear_block_sq_J2[t] = u(rng);
   }
   s.tally.blocks_done = 7;
+  s.tally.members = 3;
+  s.tally.member_shear_m2_J2.assign(s.tally.shear_energy_J.size(), 0.0);
+  for (double& x : s.tally.member_shear_m2_J2) x = std::abs(u(rng));
 
   s.wear.alpha_m_per_W = u(rng);
   s.wear.alpha_calibrated = 1;
@@ -170,6 +173,8 @@ State make_state(std::uint64_t seed) {
   s.provenance.host = "test-host";
   s.provenance.created_utc = "2024-01-02T03:04:05Z";
   s.provenance.command = "wearstep step --in a.h5 --out b.h5";
+  s.provenance.window_start_key = "00112233445566778899aabbccddeeff";
+  s.provenance.members = "aa wearstep flow a.h5 -o m1.h5\nbb wearstep flow b.h5 -o m2.h5\n";
   return s;
 }
 
@@ -232,6 +237,8 @@ void require_same(const State& a, const State& b) {
   CHECK(same(a.tally.shear_block_J, b.tally.shear_block_J));
   CHECK(same(a.tally.shear_block_sq_J2, b.tally.shear_block_sq_J2));
   CHECK(a.tally.blocks_done == b.tally.blocks_done);
+  CHECK(a.tally.members == b.tally.members);
+  CHECK(same(a.tally.member_shear_m2_J2, b.tally.member_shear_m2_J2));
   CHECK(same_double(a.wear.alpha_m_per_W, b.wear.alpha_m_per_W));
   CHECK(a.wear.alpha_calibrated == b.wear.alpha_calibrated);
   CHECK(same(a.wear.vertex_depth_m, b.wear.vertex_depth_m));
@@ -260,6 +267,8 @@ void require_same(const State& a, const State& b) {
   CHECK(a.provenance.host == b.provenance.host);
   CHECK(a.provenance.created_utc == b.provenance.created_utc);
   CHECK(a.provenance.command == b.provenance.command);
+  CHECK(a.provenance.window_start_key == b.provenance.window_start_key);
+  CHECK(a.provenance.members == b.provenance.members);
 }
 
 std::string file_bytes(const std::string& path) {
@@ -334,12 +343,14 @@ TEST_CASE("content hash sees every trajectory field and ignores provenance", "[c
     s.provenance.host = "elsewhere";
     s.provenance.created_utc = "2030-01-01T00:00:00Z";
     s.provenance.command = "other";
+    s.provenance.window_start_key = "";
+    s.provenance.members = "x";
     CHECK(wearstep::state_content_hash(s) == h0);
   }
 
   SECTION("one ulp in one coordinate changes it, as does any other field") {
     const auto ulp = [](double& x) { x = std::nextafter(x, std::numeric_limits<double>::infinity()); };
-    std::vector<State> variants(13, base);
+    std::vector<State> variants(15, base);
     ulp(variants[0].particles.x_m[2].y());
     variants[1].case_text += " ";
     variants[2].clock.rng_state ^= 1;
@@ -353,12 +364,73 @@ TEST_CASE("content hash sees every trajectory field and ignores provenance", "[c
     variants[10].wall_history.xi_m[3].z() *= 2.0;
     ulp(variants[11].blade.angle_rad);
     ulp(variants[12].pair_history.warm_start_step[0].x());
+    variants[13].tally.members = 4;
+    ulp(variants[14].tally.member_shear_m2_J2[1]);
     std::set<std::string> hashes{h0};
     for (std::size_t k = 0; k < variants.size(); ++k) {
       INFO("variant " << k);
       CHECK(hashes.insert(wearstep::state_content_hash(variants[k])).second);
     }
   }
+}
+
+TEST_CASE("the window-start key ignores velocities and the window length, and sees the rest", "[checkpoint]") {
+  State base = make_state(11);
+  base.case_text += "\n[time]\nwindow_revolutions = 2\nwarmup_revolutions = 1\n";
+  const std::string k0 = wearstep::window_start_key(base);
+  CHECK(k0.size() == 32);
+  CHECK(k0 != wearstep::state_content_hash(base));
+  State seeded = base;  // what fork --seed and --set time.window_revolutions change
+  seeded.particles.v_m_s[1].x() += 1e-9;
+  seeded.case_text.replace(seeded.case_text.find("window_revolutions = 2"), 22, "window_revolutions = 0.5");
+  seeded.provenance.command = "wearstep fork --seed 3";
+  CHECK(wearstep::window_start_key(seeded) == k0);
+  CHECK(wearstep::state_content_hash(seeded) != wearstep::state_content_hash(base));
+  std::vector<State> others(5, base);
+  others[4].case_text.replace(others[4].case_text.find("warmup_revolutions = 1"), 22, "warmup_revolutions = 2");
+  others[0].particles.x_m[1].x() += 1e-9;
+  others[1].case_text += "friction = 0.3\n";
+  others[2].clock.windows_done += 1;
+  others[3].blade.V_m(0, 2) += 1e-9;
+  for (std::size_t k = 0; k < others.size(); ++k) {
+    INFO("variant " << k);
+    CHECK(wearstep::window_start_key(others[k]) != k0);
+  }
+}
+
+TEST_CASE("a version 5 file reads as the tally of one window with no recorded window start", "[checkpoint]") {
+  const TempDir dir;
+  const std::string path = dir.file("v5.h5");
+  State s = make_state(12);
+  // A version 5 writer had none of these; all zero or empty, the content hash does not see them.
+  s.tally.members = 0;
+  s.tally.member_shear_m2_J2.clear();
+  s.provenance.window_start_key.clear();
+  s.provenance.members.clear();
+  wearstep::write_checkpoint(path, s, false);
+  {
+    const H5Id f{H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+    for (const char* name : {"/tally/members", "/tally/member_shear_m2_J2", "/provenance/window_start_key",
+                             "/provenance/members"})
+      REQUIRE(H5Ldelete(f.id, name, H5P_DEFAULT) >= 0);
+    const H5Id a{H5Aopen(f.id, "format_version", H5P_DEFAULT), H5Aclose};
+    const int v5 = 5;
+    REQUIRE(H5Awrite(a.id, H5T_NATIVE_INT, &v5) >= 0);
+  }
+  const State back = wearstep::read_checkpoint(path);
+  CHECK(back.tally.members == 0);
+  CHECK(back.tally.member_shear_m2_J2 == std::vector<double>(s.tally.shear_energy_J.size(), 0.0));
+  CHECK(back.provenance.window_start_key.empty());
+  CHECK(back.provenance.members.empty());
+  CHECK(wearstep::state_content_hash(back) == wearstep::state_content_hash(s));
+  // The same file claiming version 6 lacks what version 6 has.
+  {
+    const H5Id f{H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+    const H5Id a{H5Aopen(f.id, "format_version", H5P_DEFAULT), H5Aclose};
+    const int v6 = 6;
+    REQUIRE(H5Awrite(a.id, H5T_NATIVE_INT, &v6) >= 0);
+  }
+  CHECK_THAT(read_error(path), Contains("dataset /tally/members missing"));
 }
 
 TEST_CASE("checkpoint with empty histories, series and blade round trips", "[checkpoint]") {

@@ -25,7 +25,7 @@ inline bool uses_several_threads(const std::string& args) {
   std::istringstream in(args);
   std::string sub, word, previous;
   in >> sub;
-  if (sub != "init" && sub != "step" && sub != "run" && sub != "fork") return false;
+  if (sub != "init" && sub != "step" && sub != "run" && sub != "fork" && sub != "flow" && sub != "erode") return false;
   while (in >> word) {
     if (previous == "--threads") return word != "1";
     previous = word;

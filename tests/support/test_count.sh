@@ -10,7 +10,7 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 "$bin" --list-test-names-only | sed '/^$/d' | sort >"$tmp/catch"
 # ctest -N: "  Test  #12: name"; the tests that are not Catch2 cases are left out.
-ctest --test-dir "$build" -N | sed -n 's/^ *Test *#[0-9]*: //p' | grep -v -x -e plots -e study -e test_count | sort >"$tmp/ctest"
+ctest --test-dir "$build" -N | sed -n 's/^ *Test *#[0-9]*: //p' | grep -v -x -e plots -e study -e workflow -e test_count | sort >"$tmp/ctest"
 n_catch=$(wc -l <"$tmp/catch")
 n_ctest=$(wc -l <"$tmp/ctest")
 echo "Catch2 lists $n_catch test cases; CTest has $n_ctest entries for them"

@@ -7,7 +7,7 @@
 namespace wearstep {
 
 inline constexpr const char* checkpoint_format_name = "wearstep-checkpoint";
-inline constexpr int checkpoint_format_version = 5;  // 2: shapes, orientations, principal inertia, warm starts, contact stats; 3: pair gaps; 4: image pairs (half bowl); 5: warm-start steps
+inline constexpr int checkpoint_format_version = 6;  // 2: shapes, orientations, principal inertia, warm starts, contact stats; 3: pair gaps; 4: image pairs (half bowl); 5: warm-start steps; 6: pooled ensemble tallies, window-start key and members in the provenance
 inline constexpr int checkpoint_format_oldest_readable = 2;  // version 2 files read with zero pair gaps
 
 // Writes `state` to `path` atomically: the data go to a temporary file beside `path`, which is
@@ -22,5 +22,12 @@ State read_checkpoint(const std::string& path);
 // Hex digest of everything that decides the future trajectory (all groups but /provenance),
 // independent of HDF5 layout details. Equal states give equal hashes.
 std::string state_content_hash(const State& state);
+
+// Fingerprint of a state at the start of a window, blind to what makes an ensemble's members
+// differ: the particle velocities (fork --seed) and time.window_revolutions (a shorter member
+// window). Members forked from one checkpoint share it; anything else that differs (another
+// checkpoint, another window, another case key) gives another key. The same 32 hex digits as
+// the content hash, from a stream that starts with another tag.
+std::string window_start_key(const State& state);
 
 }  // namespace wearstep

@@ -43,7 +43,25 @@ BladeCrossing blade_crossing(const Case& c, const State& s);  // derives ts itse
 // is already the worst the scene can produce).
 void check_blade_crossing(const Case& c, const TimeStepInfo& ts, const State& s);
 
-// Runs the window (run_window) and, when it completes, erodes the blade (erode_blade). Throws
+// Whether the state's window is complete but its blade not yet eroded: what `wearstep flow`
+// writes, an ensemble member waiting for `wearstep erode`. Every erosion appends the window
+// index to the wear history (WearState::window), so such a state is one whose last completed
+// window is not the last one eroded.
+bool erosion_pending(const State& s);
+
+// The window alone, without erosion (wearstep flow): the blade check (check_blade_crossing),
+// then run_window. Refuses (Error) a state whose erosion is pending.
+WindowResult flow_window(const Case& c, const TimeStepInfo& ts, State& s, const WindowOptions& options);
+
+// The erosion of a state whose window is complete (erosion_pending), with what the worn blade
+// means for the next window. Throws as erode_blade does; WornThroughError names the place.
+struct ErodeResult {
+  WearReport wear;
+  BladeCrossing crossing_next;
+};
+ErodeResult erode_window(const Case& c, const TimeStepInfo& ts, State& s);
+
+// Runs the window (flow_window) and, when it completes, erodes the blade (erode_window). Throws
 // WornThroughError (nothing changed in the blade), MeshRejected, or Error. `ts` is the case's
 // time step, derived once by the caller.
 AdvanceResult advance(const Case& c, const TimeStepInfo& ts, State& s, const WindowOptions& options);

@@ -103,6 +103,13 @@ struct Tally {
   std::vector<double> shear_block_J;
   std::vector<double> shear_block_sq_J2;
   std::int64_t blocks_done = 0;
+  // A tally pooled from an ensemble's members (wearstep erode, run/pool_members.hpp): how many
+  // member windows it sums (0: the tally of one window, as step and flow leave it), and the sum
+  // over members of the squared deviation of each member's shear energy from the members' mean
+  // (accumulated as in Welford's method, which keeps nearly equal members exact), for the
+  // standard error from the spread between members (empty or zero unless members >= 2).
+  std::int64_t members = 0;
+  std::vector<double> member_shear_m2_J2;
   void resize(std::size_t n_triangles);
   void clear();
 };
@@ -160,6 +167,14 @@ struct Provenance {
   // Ancestors back to step 0, oldest first, one line each: "<content hash> <command>".
   // The parent is the last line.
   std::string lineage;
+  // Fingerprint of the checkpoint the window in progress (or just completed) started from,
+  // blind to what an ensemble's members change (particle velocities, time.window_revolutions):
+  // members of one window carry the same key (window_start_key, io/checkpoint.hpp). Empty
+  // when unknown (files older than format 6).
+  std::string window_start_key;
+  // wearstep erode of several members: one line per member pooled, first member (whose
+  // particles carry on) first: "<content hash> <command>". Empty otherwise.
+  std::string members;
 };
 
 struct State {

@@ -16,7 +16,7 @@ namespace wearstep {
 struct WearReport {
   double alpha_m_per_W = 0.0;
   bool calibrated_now = false;       // alpha was calibrated on this window
-  double window_s = 0.0;
+  double window_s = 0.0;              // the window's duration (an ensemble's: its members' summed)
   double max_wear_m = 0.0;           // largest W_E of this window
   int max_wear_triangle = -1;
   ErosionReport erosion;
@@ -35,8 +35,9 @@ class MeshRejected : public Error {
   MatrixX3i F;
 };
 
-// Erodes the blade of a state whose window just completed. Throws WornThroughError (nothing
-// changed in the blade), MeshRejected, or Error.
+// Erodes the blade of a state whose window just completed. A pooled tally (Tally::members >= 2)
+// counts as members x the window's duration. Throws WornThroughError (nothing changed in the
+// blade), MeshRejected, or Error.
 WearReport erode_blade(const Case& c, State& s);
 
 }  // namespace wearstep
