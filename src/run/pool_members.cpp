@@ -1,6 +1,8 @@
 #include "wearstep/run/pool_members.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <sstream>
 
@@ -17,8 +19,9 @@ std::string percent(std::int64_t done, std::int64_t total) {
   return o.str();
 }
 
-// The first "section.key = value" that differs between two resolved case texts (case_to_ini
-// writes one per line, under "[section]" headers), as "key: A against B".
+// The first "section.key = value" that differs between the first member's case text `a` and
+// another's `b` (case_to_ini writes one per line, under "[section]" headers), as
+// "section.key = (b's value) against (a's value)".
 std::string first_case_difference(const std::string& a, const std::string& b) {
   const auto entries = [](const std::string& text) {
     std::vector<std::pair<std::string, std::string>> out;
@@ -43,6 +46,19 @@ std::string first_case_difference(const std::string& a, const std::string& b) {
     if (ea[i] != eb[i]) return ea[i].first + " = " + eb[i].second + " against " + ea[i].second;
   }
   return "the comments";
+}
+
+// FNV-1a over the bits of a tally's shear energies: tells a copied tally (a fork of a member).
+std::uint64_t tally_fingerprint(const Tally& t) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const double e : t.shear_energy_J) {
+    const auto w = std::bit_cast<std::uint64_t>(e);
+    for (int i = 0; i < 8; ++i) {
+      h ^= (w >> (8 * i)) & 0xffu;
+      h *= 0x100000001b3ULL;
+    }
+  }
+  return h;
 }
 
 void add_into(std::vector<double>& to, const std::vector<double>& from) {
@@ -83,6 +99,7 @@ EnsemblePool::EnsemblePool(EnsembleMember first) {
   }
   member_list_ = first.content_hash + " " + first_command_ + "\n";
   hashes_.push_back(first.content_hash);
+  tallies_.push_back(tally_fingerprint(first.state.tally));
   state_ = std::move(first.state);
 }
 
@@ -93,6 +110,9 @@ void EnsemblePool::add(EnsembleMember m) {
   if (std::find(hashes_.begin(), hashes_.end(), m.content_hash) != hashes_.end())
     refuse(m, "the same state as another member (content hash " + m.content_hash +
                   "): members must be distinct samples, forks with different --seed");
+  if (std::find(tallies_.begin(), tallies_.end(), tally_fingerprint(m.state.tally)) != tallies_.end())
+    refuse(m, "its tally is another member's (a fork of a member?): members must be independent samples, each "
+              "flowed from its own fork of the window's start");
   if (m.state.case_text != state_.case_text)
     refuse(m, "its case differs from " + first_name_ + "'s: " + first_case_difference(state_.case_text, m.state.case_text) +
                   "; the members of a window differ only in their seed");
@@ -158,6 +178,7 @@ void EnsemblePool::add(EnsembleMember m) {
   list(m.content_hash, m.content_hash + " " + m.state.provenance.command);
   member_list_ += m.content_hash + " " + m.state.provenance.command + "\n";
   hashes_.push_back(m.content_hash);
+  tallies_.push_back(tally_fingerprint(m.state.tally));
 }
 
 std::string EnsemblePool::lineage() const { return lineage_ + hashes_.front() + " " + first_command_ + "\n"; }

@@ -219,7 +219,11 @@ TEST_CASE("erode refuses members of different parents or windows, damaged, repea
     fs::resize_file(cut, fs::file_size(cut) / 2);
     refused("erode " + m[0] + " " + cut, "damaged.h5", "truncated");
   }
-  SECTION("the same member twice") { refused("erode " + m[0] + " " + m[0], "pool-m1.h5", "the same state"); }
+  SECTION("the same member twice, or a fork of it") {
+    refused("erode " + m[0] + " " + m[0], "pool-m1.h5", "the same state");
+    ok("fork " + m[0] + " -o " + e("copy.h5") + " --seed 5");
+    refused("erode " + m[0] + " " + e("copy.h5"), "copy.h5", "its tally is another member's");
+  }
   SECTION("an eroded checkpoint or a window in progress") {
     refused("erode " + e("s1.h5"), "s1.h5", "not a flow member");
     ok("flow " + e("s0.h5") + " -o " + e("part.h5") + " --until 0.5");

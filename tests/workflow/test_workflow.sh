@@ -1,6 +1,6 @@
 #!/bin/bash
 # End-to-end test of workflow/Snakefile on the tiny case (tests/workflow/tiny.yaml):
-#  - dry runs (snakemake -n) of both targets, lifespan and sweep;
+#  - dry runs (snakemake -n) of both targets, lifespan and sweep, and with the SLURM profile;
 #  - a real run of the lifespan (2 windows of 2 members) whose checkpoints pass `wearstep
 #    inspect`, pool 2 members and list them in their lineage, and whose figures are PNGs;
 #  - resuming: after the first window, only the second runs; a finished workflow has nothing to do;
@@ -51,6 +51,15 @@ grep -Eq '^flow +4 ' "$tmp/dry-lifespan.txt" && grep -Eq '^erode +2 ' "$tmp/dry-
     && ok "lifespan: 4 flow jobs and 2 erosions" || { bad "lifespan job counts"; cat "$tmp/dry-lifespan.txt"; }
 grep -Eq '^sweep_start +2 ' "$tmp/dry-sweep.txt" && grep -Eq '^erode +3 ' "$tmp/dry-sweep.txt" \
     && ok "sweep: 2 branches, 3 erosions (1 of the lifespan, 1 per branch)" || { bad "sweep job counts"; cat "$tmp/dry-sweep.txt"; }
+
+# The SLURM profile parses and plans the same jobs (a dry run submits nothing).
+if snakemake -s "$here/workflow/Snakefile" --configfile "$here/tests/workflow/tiny.yaml" -d "$tmp/work" \
+        --profile "$here/workflow/profiles/slurm" -n lifespan --config wearstep="$bin" >"$tmp/dry-slurm.txt" 2>&1 \
+        && grep -Eq '^flow +4 ' "$tmp/dry-slurm.txt"; then
+    ok "dry run with the SLURM profile"
+else
+    bad "dry run with the SLURM profile"; cat "$tmp/dry-slurm.txt"
+fi
 
 # The lifespan, for real, interrupted after its first window: the rest resumes from there.
 if smk results/tiny/lifespan/step-001.h5 >"$tmp/first.txt" 2>&1; then ok "first window"; else bad "first window"; tail -40 "$tmp/first.txt"; fi

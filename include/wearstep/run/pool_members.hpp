@@ -5,6 +5,7 @@
 // their tallies into the first member, whose particles carry on; the erosion then uses the
 // pooled tally's mean over the members' summed duration (wear/blade_wear.hpp).
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -28,8 +29,8 @@ class PoolRefused : public Error {
 
 // Pools members one at a time, so only two states are in memory at once. Each member is checked,
 // in this order, and PoolRefused thrown at the first check it fails: its window complete and not
-// eroded (run/advance.hpp erosion_pending); a state not given before (content hash); then
-// against the first member: the same case text; the same window (index, start time and angle,
+// eroded (run/advance.hpp erosion_pending); a state not given before (content hash); a tally
+// not given before (a fork of a member copies its tally); then against the first member: the same case text; the same window (index, start time and angle,
 // time step, step count); the same window-start key (Provenance::window_start_key: the
 // checkpoint the window started from, up to velocities and window length).
 //
@@ -59,6 +60,7 @@ class EnsemblePool {
   State state_;
   std::string first_name_, first_command_, lineage_, member_list_;
   std::vector<std::string> hashes_;
+  std::vector<std::uint64_t> tallies_;  // fingerprints of the members' shear energies
   std::vector<std::string> listed_;  // content hashes in lineage_, sorted
 };
 
