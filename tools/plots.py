@@ -97,6 +97,8 @@ class Checkpoint:
             self.dt = float(self._get("/run/dt_s"))
             self.steps_done = int(self._get("/run/window_steps_done"))
             self.steps_total = int(self._get("/run/window_steps_total"))
+            # A tally pooled from an ensemble (wearstep erode) sums its members' windows.
+            self.members = max(1, int(f["/tally/members"][()])) if "/tally/members" in f else 1
             self.x = self._get("/particles/x_m")
             self.v = self._get("/particles/v_m_s")
             self.r = self._get("/particles/radius_m")
@@ -398,7 +400,7 @@ def colour_scale(values, scale):
 
 def maps_figure(c, scale="log"):
     n, area = tri_normals_areas(c.V, c.F)
-    window_t = c.dt * max(c.steps_done, 0)
+    window_t = c.dt * max(c.steps_done, 0) * c.members
     t = c.tally
     touched = t["contact_time_s"] > 0
     if window_t <= 0:

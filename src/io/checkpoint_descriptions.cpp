@@ -53,7 +53,10 @@ const std::map<std::string_view, DatasetDescription, std::less<>>& table() {
       {"/tally/contacts_started", {"1", "per triangle: contacts that began on it"}},
       {"/tally/shear_block_J", {"J", "per triangle: shear energy of the block in progress"}},
       {"/tally/shear_block_sq_J2", {"J^2", "per triangle: sum of squared energies of the completed blocks"}},
-      {"/tally/blocks_done", {"1", "completed blocks of the current window"}},
+      {"/tally/blocks_done", {"1", "completed blocks of the current window (a pooled tally: of all its members)"}},
+      {"/tally/members", {"1", "member windows pooled into this tally by wearstep erode; 0 for one window"}},
+      {"/tally/member_shear_m2_J2",
+       {"J^2", "per triangle, pooled tallies: sum of squared deviations of the members' shear energies from their mean"}},
 
       {"/series/time_s", {"s", "sample time"}},
       {"/series/torque_N_m", {"N m", "torque of the particles on the blade about +z (resisting: < 0)"}},
@@ -100,6 +103,8 @@ const std::map<std::string_view, DatasetDescription, std::less<>>& table() {
       {"/provenance/created_utc", {"text", "creation time, UTC"}},
       {"/provenance/command", {"text", "the command line that produced the file"}},
       {"/provenance/lineage", {"text", "ancestors back to step 0, oldest first: <content hash> <command>"}},
+      {"/provenance/window_start_key", {"text", "window-start key of the checkpoint the window started from"}},
+      {"/provenance/members", {"text", "members pooled by wearstep erode, first first: <content hash> <command>"}},
   };
   return t;
 }
@@ -119,6 +124,9 @@ struct PathCollector {
   template <class T>
   void scalar(const char* path, const T&) { paths.emplace_back(path); }
   void text(const char* path, const std::string&) { paths.emplace_back(path); }
+  template <class T>
+  void optional_scalar(const char* path, const T&, int) { paths.emplace_back(path); }
+  void optional_text(const char* path, const std::string&, int) { paths.emplace_back(path); }
 };
 
 }  // namespace
