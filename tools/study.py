@@ -109,6 +109,18 @@ PLANS = {
                                             "time.proxy_settle_s=0", "time.warmup_revolutions=0.12"]),
         ],
     },
+    # The half bowl with super-quadrics against the full bowl, from the mini-sq plan's start
+    # (the same base_init, so base-edge500um.h5 may be shared with it), 0.1-revolution windows.
+    "mini-sq-half": {
+        "case": "cases/mini-sq.ini",
+        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12"],
+        "ref_edge_m": 0.0005,
+        "reference": {"time.window_revolutions": "0.1"},
+        "seeds": [1],
+        "runs": [
+            ("half bowl", "half", {"bowl.symmetry": "half"}, None),
+        ],
+    },
     # A smoke test of the tool itself (the `study` CTest entry): seconds, not evidence.
     "tiny": {
         "case": "tests/cases/tiny.ini",
