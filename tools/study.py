@@ -7,6 +7,7 @@ Run with Debian's Python (h5py, matplotlib, numpy):
     /usr/bin/python3 tools/study.py run   [--plan mini] [--dir checkpoints/study-mini] [--threads 1]
     /usr/bin/python3 tools/study.py time   [--plan mini] [--steps 3000]   (on an idle machine)
     /usr/bin/python3 tools/study.py report [--plan mini] [--dir checkpoints/study-mini]
+    /usr/bin/python3 tools/study.py tables [--plan mini] [--results docs/results/study-mini.json]
 
 `run` is resumable: a run whose end checkpoint exists is not run again, so a killed study goes
 on where it stopped. Each run is a `wearstep fork` of a settled start (with the knob changed)
@@ -29,6 +30,8 @@ The noise floor is the same set of errors for the reference forked with other se
 (`wearstep fork --seed`): a setting differs from the reference only where its error is above
 that floor. `report` writes results.json, table.md (the table of docs/speed-accuracy.md) and
 speed-accuracy.png (cost against each error, one colour per knob, Pareto front marked).
+`tables` writes table.md and speed-accuracy.png again from a results.json alone (the study's
+committed raw results are docs/results/study-PLAN.json), without the checkpoints.
 """
 
 import argparse
@@ -430,6 +433,22 @@ def cmd_report(args):
     log("wrote %s/results.json, table.md, speed-accuracy.png" % d)
 
 
+def cmd_tables(args):
+    """table.md and speed-accuracy.png from a results.json (by default the committed one)."""
+    path = args.results or os.path.join(ROOT, "docs", "results", "study-%s.json" % args.plan)
+    try:
+        with open(path) as f:
+            res = json.load(f)
+    except OSError as e:
+        sys.exit("study: cannot read %s: %s" % (path, e.strerror))
+    except ValueError as e:
+        sys.exit("study: %s is not a results JSON: %s" % (path, e))
+    os.makedirs(args.dir, exist_ok=True)
+    write_table(res, os.path.join(args.dir, "table.md"))
+    chart(res, os.path.join(args.dir, "speed-accuracy.png"))
+    log("wrote %s/table.md, speed-accuracy.png from %s" % (args.dir, path))
+
+
 def write_table(res, path):
     ref = res["reference_run"]
     lines = ["Reference: %s with %s, edge %g mm: %.4g s per window on %d thread(s); mean torque "
@@ -555,23 +574,31 @@ def cmd_selftest(args):
         check(len(rows) == 3, "one table row per run (%d)" % len(rows))
         check(all("cost_s" in r and r["cost_s"] > 0 for r in res["runs"]) and "timing" in res,
               "the timing pass gives every run a cost")
+        # The table again from results.json alone (what the committed raw results allow).
+        again = os.path.join(d, "from-json")
+        cmd_tables(argparse.Namespace(plan="tiny", results=os.path.join(d, "results.json"), dir=again))
+        with open(os.path.join(d, "table.md")) as f1, open(os.path.join(again, "table.md")) as f2:
+            check(f1.read() == f2.read(), "tables from results.json reproduce table.md")
     print("%d failed" % len(failures))
     sys.exit(1 if failures else 0)
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("action", choices=["run", "time", "report", "selftest"])
+    p.add_argument("action", choices=["run", "time", "report", "tables", "selftest"])
     p.add_argument("--steps", default="3000", help="time: steps per timing run (default 3000)")
     p.add_argument("--plan", choices=sorted(PLANS), default="mini")
     p.add_argument("--dir", default=None, help="output folder (default checkpoints/study-PLAN)")
     p.add_argument("--threads", default="1", help="threads of every init and step (default 1)")
     p.add_argument("--only", default="", help="comma-separated run names (the reference always runs)")
+    p.add_argument("--results", default=None,
+                   help="tables: the results JSON (default docs/results/study-PLAN.json)")
     args = p.parse_args()
     if args.dir is None:
         args.dir = os.path.join(ROOT, "checkpoints", "study-" + args.plan)
     os.chdir(ROOT)
-    {"run": cmd_run, "time": cmd_time, "report": cmd_report, "selftest": cmd_selftest}[args.action](args)
+    {"run": cmd_run, "time": cmd_time, "report": cmd_report, "tables": cmd_tables,
+     "selftest": cmd_selftest}[args.action](args)
 
 
 if __name__ == "__main__":
