@@ -76,8 +76,9 @@ PLANS = {
             ("window", "0.5 rev", {"time.window_revolutions": "0.5"}, None),
             ("edge", "0.5 mm", {}, 0.0005),
             ("edge", "1 mm", {}, 0.001),
+            # cases/mini.ini's own settings (k_n 2000 N/m, t_c/10, 0.5 mm edge).
             ("defaults", "case file", {"contact.k_n_N_per_m": "2000",
-                                       "time.steps_per_collision": "20"}, 0.0005),
+                                       "time.steps_per_collision": "10"}, 0.0005),
         ],
     },
     # The half bowl (bowl.symmetry = half) against the full bowl from the same settled start, at
