@@ -92,7 +92,7 @@ if(WEARSTEP_BUILD_TESTS)
   add_test(NAME plots COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/test_plots.sh $<TARGET_FILE:wearstep>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(plots PROPERTIES RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "OMP_WAIT_POLICY=passive")
-  # The exports read by VTK (python3-vtk9) and meshio, values against the checkpoint, and the
+  # The exports read by VTK (the `vtk` module of python3-paraview) and meshio, values against the checkpoint, and the
   # frame check; then ParaView's own readers (pvpython; skipped, exit 77, where it is missing).
   add_test(NAME export_readers COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/io/test_export_readers.py
            $<TARGET_FILE:wearstep> WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

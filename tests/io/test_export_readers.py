@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""The exports read by the readers users have: VTK (python3-vtk9) reads every .vtp and the
-.pvd's files, meshio reads every .xdmf (and the temporal collection); counts and values equal
+"""The exports read by the readers users have: VTK (the `vtk` Python module; on Debian 12 from
+python3-paraview, which conflicts with python3-vtk9) reads every .vtp and the .pvd's files, meshio reads every .xdmf (and the temporal collection); counts and values equal
 the checkpoint's to float precision, recomputed here from the HDF5 file with h5py. The frame
 check: the exported blade and particles overlap no more than the checkpoint's own contacts
 (the blade-frame blade drawn with bowl-frame particles, the old XDMF bug, must fail it).
