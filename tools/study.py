@@ -5,7 +5,7 @@ same settled bed and compared with a reference run at the finest settings.
 Run with Debian's Python (h5py, matplotlib, numpy):
 
     /usr/bin/python3 tools/study.py run   [--plan mini] [--dir checkpoints/study-mini] [--threads 1]
-    /usr/bin/python3 tools/study.py time   [--plan mini] [--steps 3000]   (on an idle machine)
+    /usr/bin/python3 tools/study.py time   [--plan mini] [--steps 10000]  (on an idle machine)
     /usr/bin/python3 tools/study.py report [--plan mini] [--dir checkpoints/study-mini]
     /usr/bin/python3 tools/study.py tables [--plan mini] [--results docs/results/study-mini.json]
 
@@ -587,7 +587,7 @@ def cmd_selftest(args):
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("action", choices=["run", "time", "report", "tables", "selftest"])
-    p.add_argument("--steps", default="3000", help="time: steps per timing run (default 3000)")
+    p.add_argument("--steps", default="10000", help="time: steps per timing run (default 10000)")
     p.add_argument("--plan", choices=sorted(PLANS), default="mini")
     p.add_argument("--dir", default=None, help="output folder (default checkpoints/study-PLAN)")
     p.add_argument("--threads", default="1", help="threads of every init and step (default 1)")
