@@ -16,42 +16,13 @@
 #include "wearstep/geometry/closest_point.hpp"
 #include "wearstep/physics/contact_law.hpp"
 #include "wearstep/physics/contact_point.hpp"
+#include "superquadric_fixtures.hpp"
 #include "wearstep/shape/superquadric.hpp"
 
 using namespace wearstep;
+using namespace wearstep::sq_test;
 
 namespace {
-
-using Mat3 = Eigen::Matrix3d;
-
-Vec3 random_unit(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  Vec3 v(g(rng), g(rng), g(rng));
-  return v.normalized();
-}
-
-double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-
-double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
-
-// Tanh-sinh quadrature on [0, 1]: copes with the (1 - u^m)^(1/m) end-point singularities.
-template <class F>
-double tanh_sinh(F&& f) {
-  const double h = 1.0 / 32.0;
-  double sum = 0.0;
-  for (int k = -128; k <= 128; ++k) {
-    const double t = k * h;
-    const double s = 0.5 * pi * std::sinh(t);
-    const double e = std::exp(2.0 * s);
-    const double one_minus_x = 1.0 / (1.0 + e);  // 1 - x, with x = (1 + tanh s) / 2
-    const double x = e / (1.0 + e);
-    const double ch = std::cosh(s);
-    const double w = 0.25 * pi * std::cosh(t) / (ch * ch);
-    if (x <= 0.0 || one_minus_x <= 0.0) continue;
-    sum += w * f(x, one_minus_x);
-  }
-  return h * sum;
-}
 
 // int over the shape of x^px y^py z^pz (even powers), by nested quadrature in the first octant.
 double quadrature_moment(const SuperQuadric& s, int px, int py, int pz) {
@@ -68,13 +39,6 @@ double quadrature_moment(const SuperQuadric& s, int px, int py, int pz) {
   };
   const double scale = std::pow(s.a_m, px + 1) * std::pow(s.b_m, py + 1) * std::pow(s.c_m, pz + 1);
   return 8.0 * scale * tanh_sinh(outer);
-}
-
-// Surface point of the standard parametrisation (eta in [-pi/2, pi/2], omega in [-pi, pi]).
-Vec3 surface_point(const SuperQuadric& s, double eta, double omega) {
-  auto sp = [&](double c) { return (c < 0.0 ? -1.0 : 1.0) * std::pow(std::abs(c), 2.0 / s.m); };
-  return {s.a_m * sp(std::cos(eta) * std::cos(omega)), s.b_m * sp(std::cos(eta) * std::sin(omega)),
-          s.c_m * sp(std::sin(eta))};
 }
 
 }  // namespace
