@@ -8,6 +8,7 @@ Run with Debian's Python (h5py, matplotlib, numpy):
     /usr/bin/python3 tools/study.py time   [--plan mini] [--steps 10000]  (on an idle machine)
     /usr/bin/python3 tools/study.py report [--plan mini] [--dir checkpoints/study-mini]
     /usr/bin/python3 tools/study.py tables [--plan mini] [--results docs/results/study-mini.json]
+    /usr/bin/python3 tools/study.py noise  [--plan mini] [--members 8] [--revolutions 2]
 
 `run` is resumable: a run whose end checkpoint exists is not run again, so a killed study goes
 on where it stopped. Each run is a `wearstep fork` of a settled start (with the knob changed)
@@ -79,6 +80,23 @@ PLANS = {
             # cases/mini.ini's own settings (k_n 2000 N/m, t_c/10, 0.5 mm edge).
             ("defaults", "case file", {"contact.k_n_N_per_m": "2000",
                                        "time.steps_per_collision": "10"}, 0.0005),
+        ],
+    },
+    # Ensembles (wearstep flow + erode) against the mini plan's reference, in its folder (the
+    # reference is shared; the seed forks' noise floor is read from the mini plan's committed
+    # results after checking that this reference is the same run, so they need not run again).
+    # A run's sixth field {"members": N} makes it N forks --seed seed_base+k of the start, each
+    # flowed, pooled by one erode; its cost is the members' summed cost (core-seconds).
+    "mini-ensemble": {
+        "case": "cases/mini.ini",
+        "ref_edge_m": 0.00025,
+        "reference": {"contact.k_n_N_per_m": "8000", "time.steps_per_collision": "40",
+                      "time.window_revolutions": "2"},
+        "seeds": [],
+        "floor_from": "docs/results/study-mini.json",
+        "runs": [
+            ("ensemble", "4 x 0.5 rev", {"time.window_revolutions": "0.5"}, None, (),
+             {"members": 4, "seed_base": 10}),
         ],
     },
     # The half bowl (bowl.symmetry = half) against the full bowl from the same settled start, at
@@ -153,6 +171,11 @@ PLANS = {
     },
 }
 
+# Every run of every plan uses the paper's per-triangle wear law, unsmoothed, as the committed
+# studies were made (the case files moved to the per-area law later, docs/speed-accuracy.md):
+# the worn-blade error compares depths made by the same law.
+PINNED = {"wear.law": "per_triangle", "wear.smoothing_length_m": "0"}
+
 BIN_M = 0.001
 COARSE_BIN_M = 0.004  # bins of 4 mm: the radial wear profile, with less sampling noise
 
@@ -210,10 +233,20 @@ def plan_runs(plan):
         st.update(change)
         runs.append((run_name(knob, label), knob, label, st, edge or plan["ref_edge_m"], None))
         INIT_SETS[runs[-1][0]] = tuple(entry[4]) if len(entry) > 4 else ()
+        if len(entry) > 5:
+            ENSEMBLE[runs[-1][0]] = dict(entry[5])
     return runs
 
 
 INIT_SETS = {}  # run name -> init settings of its own bed (filled by plan_runs)
+ENSEMBLE = {}   # run name -> {"members": N, "seed_base": S} for ensemble runs (filled by plan_runs)
+
+
+def member_paths(d, name):
+    """Start and flowed member files of an ensemble run."""
+    n = ENSEMBLE[name]["members"]
+    return [(os.path.join(d, "%s-m%d-start.h5" % (name, k)), os.path.join(d, "%s-m%d.h5" % (name, k)))
+            for k in range(1, n + 1)]
 
 
 def cmd_run(args):
@@ -225,6 +258,8 @@ def cmd_run(args):
     runs = plan_runs(plan)
     if args.only:
         runs = [r for r in runs if r[0] in args.only.split(",") or r[0] == "reference"]
+    if args.no_reference:  # another process runs it (ensemble members may flow meanwhile)
+        runs = [r for r in runs if r[0] != "reference"]
     alpha = None
     t0 = time.time()
     for i, (name, knob, label, st, edge, seed) in enumerate(runs):
@@ -247,7 +282,38 @@ def cmd_run(args):
                      *[a for x in all_sets for a in ("--set", x)],
                      "--threads", args.threads, "--quiet", "--force")
         start = os.path.join(d, name + "-start.h5")
-        fork_sets = dict(st)
+        fork_sets = dict(PINNED)
+        fork_sets.update(st)
+        if name in ENSEMBLE:
+            # The members' windows do not depend on alpha, so they may flow before the
+            # reference has calibrated it; each flowed member is forked with it before erode.
+            ens = ENSEMBLE[name]
+            members = member_paths(d, name)
+            for k, (mstart, mflow) in enumerate(members, start=1):
+                if os.path.exists(mflow):
+                    continue
+                wearstep("fork", base, "-o", mstart, *sets(fork_sets), "--seed", ens["seed_base"] + k,
+                         "--force", capture=True)
+                log("[%d/%d] flow %s member %d of %d, %.0f min so far" % (
+                    i + 1, len(runs), name, k, len(members), (time.time() - t0) / 60))
+                wearstep("flow", mstart, "-o", mflow, "--threads", args.threads, "--quiet", "--force")
+            if alpha is None:
+                ref_end = os.path.join(d, "reference-end.h5")
+                if not os.path.exists(ref_end):
+                    log("  %s flowed; its erosion waits for the reference's alpha" % name)
+                    continue
+                alpha = inspect(ref_end)["wear"]["alpha_m_per_W"]
+            with_alpha = []
+            for k, (_, mflow) in enumerate(members, start=1):
+                dst = os.path.join(d, "%s-m%d-alpha.h5" % (name, k))
+                wearstep("fork", mflow, "-o", dst, "--set", "wear.alpha_m_per_W=%r" % (
+                    alpha * (plan["ref_edge_m"] / edge) ** 2), "--force", capture=True)
+                with_alpha.append(dst)
+            wearstep("erode", *with_alpha, "-o", end, "--threads", args.threads, "--quiet", "--force",
+                     capture=True)
+            log("  %s done: members %s s" % (name, ", ".join(
+                "%.0f" % inspect(m)["provenance"]["wall_time_s"] for _, m in members)))
+            continue
         if name != "reference":
             if alpha is None:
                 sys.exit("study: the reference must run first (its alpha is every run's alpha)")
@@ -275,6 +341,9 @@ def cmd_time(args):
     tmp = os.path.join(d, "timing-scratch.h5")
     for name, knob, label, st, edge, seed in plan_runs(plan):
         start, end = os.path.join(d, name + "-start.h5"), os.path.join(d, name + "-end.h5")
+        members = 1
+        if name in ENSEMBLE:  # the first member's start; the cost is every member's
+            start, members = member_paths(d, name)[0][0], ENSEMBLE[name]["members"]
         if not (os.path.exists(start) and os.path.exists(end)):
             continue
         out = wearstep("step", start, "-o", tmp, "--max-steps", args.steps, "--threads", args.threads,
@@ -286,7 +355,7 @@ def cmd_time(args):
         if rate is None:
             sys.exit("study: no particle-steps/s in the output of step %s" % start)
         info = inspect(end)
-        window_s = info["window"]["steps_total"] * info["particles"] / rate
+        window_s = members * info["window"]["steps_total"] * info["particles"] / rate
         timing["runs"][name] = {"particle_steps_per_s": rate, "window_s": window_s,
                                 "particles": info["particles"]}
         log("%-22s %.3g M p-steps/s, %.4g s per window (%d particles)" % (
@@ -307,7 +376,8 @@ def binned_power(path, bin_m=BIN_M):
         F = f["/blade/F"][...]
         E = f["/tally/shear_energy_J"][...]
     info = inspect(path)
-    elapsed = info["window"]["elapsed_s"]
+    # A pooled tally (wearstep erode of N members) sums N windows: its mean is over N times one.
+    elapsed = info["window"]["elapsed_s"] * info["window"].get("members", 1)
     P = E / elapsed
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     n = np.cross(b - a, c - a)
@@ -408,6 +478,10 @@ def cmd_report(args):
             continue
         e = errors(end, ref_bins, ref_info, ref_end, ref_coarse)
         e.update({"name": name, "knob": knob, "label": label})
+        if name in ENSEMBLE:
+            # erode's own wall time is the erosion; the window's is the members' flows.
+            walls = [inspect(m)["provenance"]["wall_time_s"] for _, m in member_paths(d, name)]
+            e.update({"members": len(walls), "member_wall_s": walls, "wall_s": sum(walls)})
         results["runs"].append(e)
     tpath = os.path.join(d, "timing.json")
     if os.path.exists(tpath):
@@ -424,6 +498,8 @@ def cmd_report(args):
             r["cost_s"] = r["wall_s"]
     noise = [r for r in results["runs"] if r["knob"] == "noise"]
     floor = {m: max([r[m] for r in noise], default=float("nan")) for m, _, _, _ in METRICS}
+    if plan.get("floor_from"):
+        floor = borrowed_floor(plan, results)
     results["noise_floor"] = floor
     for r in results["runs"]:
         r["above_noise"] = {m: bool(r[m] > floor[m]) for m, _, _, _ in METRICS}
@@ -432,6 +508,24 @@ def cmd_report(args):
     write_table(results, os.path.join(d, "table.md"))
     chart(results, os.path.join(d, "speed-accuracy.png"))
     log("wrote %s/results.json, table.md, speed-accuracy.png" % d)
+
+
+def borrowed_floor(plan, results):
+    """The noise floor of another plan's committed results with the same reference: valid only
+    if this reference is that run (a run is deterministic, so its figures agree to the digit)."""
+    path = os.path.join(ROOT, plan["floor_from"])
+    with open(path) as f:
+        other = json.load(f)
+    mine, theirs = results["reference_run"], other["reference_run"]
+    for key in ("mean_torque_N_m", "mean_shear_power_W", "bed_height_m", "alpha_m_per_W", "dt_s"):
+        if not abs(mine[key] - theirs[key]) <= 1e-8 * abs(theirs[key]):
+            sys.exit("study: the reference's %s is %r here and %r in %s: not the same run, so its "
+                     "noise floor does not apply" % (key, mine[key], theirs[key], path))
+    if other["reference"] != results["reference"] or other["reference_edge_m"] != results["reference_edge_m"]:
+        sys.exit("study: %s has another reference (%s)" % (path, other["reference"]))
+    results["noise_floor_from"] = plan["floor_from"]
+    results["runs"] = [r for r in other["runs"] if r["knob"] == "noise"] + results["runs"]
+    return other["noise_floor"]
 
 
 def cmd_tables(args):
@@ -526,6 +620,96 @@ def chart(res, path):
     fig.savefig(path, dpi=110)
 
 
+def tally_errors(path):
+    """Per-triangle relative standard error of S_E of a checkpoint's tally: from the window's
+    blocks (batch means) and, for a pooled tally, from the spread between its members (the
+    formulas of docs/checkpoint.md's /tally section)."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        E = f["/tally/shear_energy_J"][...]
+        open_J = f["/tally/shear_block_J"][...]
+        sq = f["/tally/shear_block_sq_J2"][...]
+        nb = float(f["/tally/blocks_done"][()])
+        n = int(f["/tally/members"][()]) if "/tally/members" in f else 0
+        m2 = f["/tally/member_shear_m2_J2"][...] if "/tally/member_shear_m2_J2" in f else None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        closed = E - open_J
+        mean = closed / nb
+        var = np.maximum(0.0, (sq / nb - mean * mean) * nb / (nb - 1.0))
+        blocks = np.where(closed > 0, np.sqrt(var / nb) / mean, np.nan)
+        members = np.full_like(E, np.nan)
+        if n >= 2 and m2 is not None:
+            members = np.where(E > 0, np.sqrt(np.maximum(0.0, m2 / (n - 1.0)) / n) / (E / n), np.nan)
+    return E, blocks, members
+
+
+def upper_median(x):
+    """The median as inspect takes it: element n/2 of the sorted finite values."""
+    x = np.sort(x[np.isfinite(x)])
+    return float(x[len(x) // 2]) if len(x) else float("nan")
+
+
+def cmd_noise(args):
+    """The noise of a pooled tally against the number of members: one start (init of the plan's
+    case at its own settings), N forks --seed 1..N, each flowed for --revolutions, and erode of
+    the first 1, 2, 4, ... N. Median relative standard error of S_E over the triangles with
+    shear energy in every member (and over every touched triangle, as inspect counts them)."""
+    plan = PLANS[args.plan]
+    d = args.dir if args.dir_given else os.path.join(ROOT, "checkpoints", "noise-" + args.plan)
+    os.makedirs(d, exist_ok=True)
+    n_max = int(args.members)
+    start = os.path.join(d, "start.h5")
+    if not os.path.exists(start):
+        log("init %s" % start)
+        wearstep("init", plan["case"], "-o", start, *[a for x in args.init_set for a in ("--set", x)],
+                 "--threads", args.threads, "--quiet", "--force")
+    flows = []
+    for k in range(1, n_max + 1):
+        mstart, mflow = os.path.join(d, "m%d-start.h5" % k), os.path.join(d, "m%d.h5" % k)
+        flows.append(mflow)
+        if os.path.exists(mflow):
+            continue
+        wearstep("fork", start, "-o", mstart, "--seed", k,
+                 "--set", "time.window_revolutions=%s" % args.revolutions, "--force", capture=True)
+        log("flow member %d of %d (%s rev)" % (k, n_max, args.revolutions))
+        wearstep("flow", mstart, "-o", mflow, "--threads", args.threads, "--quiet", "--force")
+    common = None
+    for m in flows:
+        E = tally_errors(m)[0]
+        common = (E > 0) if common is None else (common & (E > 0))
+    rows = []
+    n = 1
+    while n <= n_max:
+        pooled = os.path.join(d, "pooled-%d.h5" % n)
+        if not os.path.exists(pooled):
+            wearstep("erode", *flows[:n], "-o", pooled, "--threads", args.threads, "--quiet", "--force")
+        E, blocks, members = tally_errors(pooled)
+        touched = E > 0
+        row = {"members": n,
+               "blocks_common": upper_median(blocks[common]),
+               "blocks_touched": upper_median(blocks[touched]),
+               "members_common": upper_median(members[common]) if n >= 2 else None,
+               "members_touched": upper_median(members[touched]) if n >= 2 else None,
+               "touched": int(touched.sum())}
+        rows.append(row)
+        n *= 2
+    walls = [inspect(m)["provenance"]["wall_time_s"] for m in flows]
+    res = {"case": plan["case"], "revolutions": args.revolutions, "common_triangles": int(common.sum()),
+           "member_wall_s": walls, "threads": int(args.threads), "rows": rows}
+    with open(os.path.join(d, "noise.json"), "w") as f:
+        json.dump(res, f, indent=1)
+    one = rows[0]["blocks_common"]
+    print("%s, members of %s rev; median relative standard error of S_E over the %d triangles touched "
+          "in all %d members (over every touched triangle in brackets)" % (
+              plan["case"], args.revolutions, res["common_triangles"], n_max))
+    print("| members | from the blocks | vs one member | 1/sqrt(N) | between members |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        between = "—" if r["members_common"] is None else "%.3f (%.3f)" % (r["members_common"], r["members_touched"])
+        print("| %d | %.3f (%.3f) | %.2f | %.2f | %s |" % (r["members"], r["blocks_common"], r["blocks_touched"],
+                                                           r["blocks_common"] / one, r["members"] ** -0.5, between))
+
+
 def cmd_selftest(args):
     """The tool's own test (ctest `study`): the tiny plan end to end, then checks that can fail."""
     import tempfile
@@ -586,20 +770,27 @@ def cmd_selftest(args):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("action", choices=["run", "time", "report", "tables", "selftest"])
+    p.add_argument("action", choices=["run", "time", "report", "tables", "noise", "selftest"])
+    p.add_argument("--members", default="8", help="noise: members of the largest pool (default 8)")
+    p.add_argument("--revolutions", default="2", help="noise: revolutions of each member (default 2)")
+    p.add_argument("--init-set", action="append", default=[], metavar="KEY=VALUE",
+                   help="noise: a case key for the init of the start (repeatable), e.g. blade.edge_length_m=0.00025")
     p.add_argument("--steps", default="10000", help="time: steps per timing run (default 10000)")
     p.add_argument("--plan", choices=sorted(PLANS), default="mini")
     p.add_argument("--dir", default=None, help="output folder (default checkpoints/study-PLAN)")
     p.add_argument("--threads", default="1", help="threads of every init and step (default 1)")
     p.add_argument("--only", default="", help="comma-separated run names (the reference always runs)")
+    p.add_argument("--no-reference", action="store_true",
+                   help="run: leave the reference out (running elsewhere); ensembles flow, then wait for it")
     p.add_argument("--results", default=None,
                    help="tables: the results JSON (default docs/results/study-PLAN.json)")
     args = p.parse_args()
+    args.dir_given = args.dir is not None
     if args.dir is None:
         args.dir = os.path.join(ROOT, "checkpoints", "study-" + args.plan)
     os.chdir(ROOT)
     {"run": cmd_run, "time": cmd_time, "report": cmd_report, "tables": cmd_tables,
-     "selftest": cmd_selftest}[args.action](args)
+     "noise": cmd_noise, "selftest": cmd_selftest}[args.action](args)
 
 
 if __name__ == "__main__":

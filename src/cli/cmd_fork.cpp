@@ -112,12 +112,19 @@ int cmd_fork(const std::vector<std::string>& args) {
     if (!sets.empty()) {
       // The wear coefficient lives in the state once set: a new one given here replaces it; a new
       // calibration target is meaningless once alpha is calibrated.
+      // Each law keeps its own coefficient (wear.alpha_m_per_W, wear.alpha_m3_per_W).
+      const bool per_area = after.wear.law == "per_area";
+      const double state_alpha = per_area ? s.wear.alpha_m3_per_W : s.wear.alpha_m_per_W;
       if (after.wear.alpha_m_per_W != before.wear.alpha_m_per_W) {
         s.wear.alpha_m_per_W = after.wear.alpha_m_per_W;
         s.wear.alpha_calibrated = 0;
-      } else if (after.wear.target_depth_m != before.wear.target_depth_m && s.wear.alpha_m_per_W > 0.0) {
+      } else if (after.wear.alpha_m3_per_W != before.wear.alpha_m3_per_W) {
+        s.wear.alpha_m3_per_W = after.wear.alpha_m3_per_W;
+        s.wear.alpha_calibrated = 0;
+      } else if (after.wear.target_depth_m != before.wear.target_depth_m && state_alpha > 0.0) {
         throw Error("wear.target_depth_m only calibrates alpha on the first window, and alpha is already " +
-                    std::to_string(s.wear.alpha_m_per_W) + " m/W; change wear.alpha_m_per_W instead");
+                    [&] { char b[32]; std::snprintf(b, sizeof b, "%.6g", state_alpha); return std::string(b); }() + (per_area ? " m^3/W; change wear.alpha_m3_per_W" : " m/W; change wear.alpha_m_per_W") +
+                    " instead");
       }
       s.case_text = case_to_ini(after);
     }
@@ -129,8 +136,13 @@ int cmd_fork(const std::vector<std::string>& args) {
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::string lineage = s.provenance.lineage + parent + " " + s.provenance.command + "\n";
+    // The window in progress, or just flowed and waiting for erode, is still the one that started
+    // from the same checkpoint: a fork of a flow member (say with another wear setting) pools
+    // with the other members of its window.
+    const std::string start_key = s.provenance.window_start_key;
     s.provenance = make_provenance(join_command("fork", args), wall, parent);
     s.provenance.lineage = lineage;
+    s.provenance.window_start_key = start_key;
     if (const auto dir = std::filesystem::path(out_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
     write_checkpoint(out_path, s, force);
     std::printf("wrote %s: fork of %s (%zu change%s%s%s)\n", out_path.c_str(), in_path.c_str(), sets.size(),

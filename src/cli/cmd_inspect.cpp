@@ -44,6 +44,7 @@ struct Summary {
   std::vector<Hot> hottest;
   // Wear and statistics.
   double volume_m3 = 0.0, original_volume_m3 = 0.0;
+  double last_max_wear_m = 0.0;     // largest W_E of the last erosion
   std::int64_t triangles_touched = 0;
   double median_rse = NAN;          // median relative standard error of S_E over touched triangles
   double energy_share_rse_10 = NAN; // share of the shear energy on triangles with RSE < 10%
@@ -94,6 +95,7 @@ Summary summarise(const std::string& path, const State& s) {
   }
   m.volume_m3 = mesh_volume_m3(s.blade.V_m, s.blade.F);
   m.original_volume_m3 = mesh_volume_m3(s.blade.V_original_m, s.blade.F);
+  for (const double d : s.wear.last_depth_m) m.last_max_wear_m = std::max(m.last_max_wear_m, d);
   if (t.blocks_done >= 2) {
     std::vector<double> rse, energy;
     for (std::size_t f = 0; f < t.shear_energy_J.size(); ++f) {
@@ -198,14 +200,25 @@ void print_text(const Summary& m, const State& s) {
     }
   }
   const auto& w = s.wear;
-  std::printf("wear            alpha %.4g m/W%s, %zu erosions, blade volume %.6g mm^3 (%.4g mm^3 lost since step 0)\n",
-              w.alpha_m_per_W, w.alpha_calibrated ? " (calibrated)" : w.alpha_m_per_W > 0 ? " (given)" : " (not set yet)",
+  const bool per_area = m.c.wear.law == "per_area";
+  const double alpha = per_area ? w.alpha_m3_per_W : w.alpha_m_per_W;
+  std::printf("wear            law %s, alpha %.4g %s%s, smoothing %s, %zu erosions, blade volume %.6g mm^3 (%.4g mm^3 "
+              "lost since step 0)\n",
+              m.c.wear.law.c_str(), alpha, per_area ? "m^3/W" : "m/W",
+              w.alpha_calibrated ? " (calibrated)" : alpha > 0 ? " (given)" : " (not set yet)",
+              m.c.wear.smoothing_length_m > 0 ? (std::to_string(m.c.wear.smoothing_length_m * 1e3) + " mm").c_str() : "off",
               w.window.size(), m.volume_m3 * 1e9, (m.original_volume_m3 - m.volume_m3) * 1e9);
+  if (w.alpha_calibrated && w.calibration_relative_error > 0.0)
+    std::printf("                calibrated (wear.calibration = %s) on triangle %d, its shear energy known to %.3g "
+                "(relative standard error)\n",
+                m.c.wear.calibration.c_str(), w.calibration_triangle, w.calibration_relative_error);
   if (!w.window.empty()) {
     const std::size_t e = w.window.size() - 1;
     std::printf("                last erosion: %.4g mm^3 lost against sum W_E A_E %.4g mm^3 (ratio %.4f), %d sub-steps\n",
                 w.volume_lost_m3[e] * 1e9, w.expected_loss_m3[e] * 1e9, w.volume_lost_m3[e] / w.expected_loss_m3[e],
                 w.substeps[e]);
+    std::printf("                largest W_E %.4g mm, deepest node motion %.4g mm\n", m.last_max_wear_m * 1e3,
+                w.max_node_motion_m[e] * 1e3);
     std::printf("                deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm (blade frame)\n",
                 w.max_depth_m[e] * 1e3, w.max_depth_at_m[e].x() * 1e3, w.max_depth_at_m[e].y() * 1e3,
                 w.max_depth_at_m[e].z() * 1e3);
@@ -283,8 +296,12 @@ void print_json(const Summary& m, const State& s) {
     << ", \"contacts_started\": " << m.contacts_started << ", \"mean_shear_power_W\": "
     << num(m.pooled_s > 0 ? m.shear_energy_J / m.pooled_s : 0.0) << "},\n";
   const auto& w = s.wear;
-  o << "  \"wear\": {\"alpha_m_per_W\": " << num(w.alpha_m_per_W) << ", \"alpha_calibrated\": "
-    << (w.alpha_calibrated ? "true" : "false") << ", \"erosions\": " << w.window.size()
+  o << "  \"wear\": {\"law\": \"" << m.c.wear.law << "\", \"alpha_m_per_W\": " << num(w.alpha_m_per_W)
+    << ", \"alpha_m3_per_W\": " << num(w.alpha_m3_per_W) << ", \"alpha_calibrated\": "
+    << (w.alpha_calibrated ? "true" : "false") << ", \"smoothing_length_m\": " << num(m.c.wear.smoothing_length_m)
+    << ", \"calibration\": \"" << m.c.wear.calibration << "\", \"calibration_triangle\": "
+    << (w.alpha_calibrated ? w.calibration_triangle : -1) << ", \"calibration_relative_error\": "
+    << num(w.alpha_calibrated ? w.calibration_relative_error : NAN) << ", \"erosions\": " << w.window.size()
     << ", \"volume_m3\": " << num(m.volume_m3) << ", \"volume_lost_since_start_m3\": "
     << num(m.original_volume_m3 - m.volume_m3);
   if (!w.window.empty()) {
@@ -292,7 +309,8 @@ void print_json(const Summary& m, const State& s) {
     o << ", \"last_volume_lost_m3\": " << num(w.volume_lost_m3[e]) << ", \"last_expected_loss_m3\": "
       << num(w.expected_loss_m3[e]) << ", \"max_depth_m\": " << num(w.max_depth_m[e]) << ", \"max_depth_at_m\": ["
       << num(w.max_depth_at_m[e].x()) << ", " << num(w.max_depth_at_m[e].y()) << ", " << num(w.max_depth_at_m[e].z())
-      << "], \"substeps\": " << w.substeps[e];
+      << "], \"substeps\": " << w.substeps[e] << ", \"last_max_wear_m\": " << num(m.last_max_wear_m)
+      << ", \"last_max_node_motion_m\": " << num(w.max_node_motion_m[e]);
   }
   o << "},\n";
   o << "  \"statistics\": {\"closed_blocks\": " << s.tally.blocks_done << ", \"blocks_per_window\": " << tally_blocks

@@ -15,11 +15,16 @@
 namespace wearstep::cli {
 
 void print_erosion(const WearReport& x, const BladeCrossing& b) {
-  std::printf("  wear: alpha %.4g m/W%s, largest W_E %.4g mm, volume lost %.4g mm^3 (sum W_E A_E %.4g mm^3, ratio %.4f), "
-              "%d sub-steps, min quality %.3f\n",
-              x.alpha_m_per_W, x.calibrated_now ? " (calibrated now)" : "", x.max_wear_m * 1e3,
-              x.balance.volume_lost_m3 * 1e9, x.balance.expected_m3 * 1e9, x.balance.ratio, x.erosion.substeps,
-              x.erosion.min_quality);
+  std::printf("  wear: alpha %.4g %s%s, largest W_E %.4g mm, deepest node motion %.4g mm, volume lost %.4g mm^3 "
+              "(sum W_E A_E %.4g mm^3, ratio %.4f), %d sub-steps, min quality %.3f\n",
+              x.alpha, x.per_area ? "m^3/W (per area)" : "m/W", x.calibrated_now ? " (calibrated now)" : "",
+              x.max_wear_m * 1e3, x.max_node_motion_m * 1e3, x.balance.volume_lost_m3 * 1e9, x.balance.expected_m3 * 1e9,
+              x.balance.ratio, x.erosion.substeps, x.erosion.min_quality);
+  if (x.calibrated_now)
+    std::printf("  calibrated on triangle %d (%d triangle%s averaged), its shear energy known to %.3g (relative "
+                "standard error, window blocks)\n",
+                x.calibration_triangle, x.calibration_disc_triangles, x.calibration_disc_triangles == 1 ? "" : "s",
+                x.calibration_relative_error);
   std::printf("  deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm; mesh valid, volume %.6g mm^3\n",
               x.max_vertex_depth_m * 1e3, x.max_vertex_depth_at_m.x() * 1e3, x.max_vertex_depth_at_m.y() * 1e3,
               x.max_vertex_depth_at_m.z() * 1e3, x.check.volume_m3 * 1e9);

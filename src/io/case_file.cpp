@@ -226,6 +226,17 @@ void check_consistency(const Case& c, const std::string& where) {
     refuse(where + ": bowl.symmetry = half simulates half of particles.count = " + std::to_string(p.count) +
            ": at least 2 are needed");
   }
+  // Each law has its own coefficient, in its own unit: one given for the other law is a mistake
+  // (a literature alpha converts, docs/physics.md section 6).
+  if (c.wear.law == "per_area" && c.wear.alpha_m_per_W > 0.0) {
+    refuse(where + ": wear.alpha_m_per_W = " + f(c.wear.alpha_m_per_W) + " m/W is the per-triangle law's "
+           "coefficient, but wear.law = per_area: give wear.alpha_m3_per_W (alpha_A = alpha x the mean triangle "
+           "area) or 0 to calibrate");
+  }
+  if (c.wear.law == "per_triangle" && c.wear.alpha_m3_per_W > 0.0) {
+    refuse(where + ": wear.alpha_m3_per_W = " + f(c.wear.alpha_m3_per_W) + " m^3/W is the per-area law's "
+           "coefficient, but wear.law = per_triangle: set wear.law = per_area, or give wear.alpha_m_per_W");
+  }
   if (c.time.proxy_settle_s > c.time.settle_s) {
     refuse(where + ": time.proxy_settle_s = " + f(c.time.proxy_settle_s) + " s is longer than time.settle_s = " +
            f(c.time.settle_s) + " s: the bounding-sphere settle is the first part of the settle; allowed: "

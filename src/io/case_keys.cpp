@@ -158,13 +158,38 @@ constexpr KeySpec kSchema[] = {
      .description = "wear coefficient, W_E = alpha S_E (paper eq 6); 0: calibrate on the first window"},
     {.key = "wear.target_depth_m", .field = [](Case& c) -> auto& { return c.wear.target_depth_m; },
      .unit = "m", .range = above(0),
-     .description = "calibration: largest triangle wear depth of the first window"},
+     .description = "calibration: wear depth of the first window at wear.calibration's statistic (by default "
+                    "its largest triangle depth)"},
     {.key = "wear.driver", .field = [](Case& c) -> auto& { return c.wear.driver; }, .unit = "-",
      .allowed = "shear|slip", .refusal = "the wear driver is the shear power or the slip dissipation",
      .description = "tally that drives wear: shear (sum |F_t.v_t| dt, the paper) or slip (Coulomb dissipation)"},
     {.key = "wear.feature_angle_deg", .field = [](Case& c) -> auto& { return c.wear.feature_angle_deg; },
      .unit = "deg", .range = open_closed(0, 90),
      .description = "edges of the original blade bent by more than this are sharp and kept sharp"},
+    {.key = "wear.law", .field = [](Case& c) -> auto& { return c.wear.law; }, .unit = "-",
+     .allowed = "per_triangle|per_area",
+     .refusal = "the wear law is per_triangle (W_E = alpha S_E) or per_area (W_E = alpha_A S_E / A_E)",
+     .description = "wear law: per_triangle, W_E = alpha S_E (the paper, grows with the triangle size), or "
+                    "per_area, W_E = alpha_A S_E / A_E (the same on any mesh)"},
+    {.key = "wear.alpha_m3_per_W", .field = [](Case& c) -> auto& { return c.wear.alpha_m3_per_W; },
+     .unit = "m^3/W", .range = at_least(0),
+     .description = "wear coefficient of the per-area law, W_E = alpha_A S_E / A_E; 0: calibrate on the first "
+                    "window (a per-triangle alpha converts as alpha_A = alpha x the mean triangle area)"},
+    {.key = "wear.smoothing_length_m", .field = [](Case& c) -> auto& { return c.wear.smoothing_length_m; },
+     .unit = "m", .range = at_least(0),
+     .description = "radius of the disc on the blade surface (never across a sharp edge) over which the power "
+                    "per area is averaged before it becomes wear, each face keeping its total; 0: off"},
+    {.key = "wear.calibration", .field = [](Case& c) -> auto& { return c.wear.calibration; }, .unit = "-",
+     .allowed = "max|percentile",
+     .refusal = "alpha is calibrated on the field's max or on a percentile of it",
+     .description = "what gets wear.target_depth_m when alpha is calibrated: max (the largest value of the "
+                    "field, the paper's hottest triangle) or percentile (wear.calibration_percentile of it, "
+                    "robust to a single noisy triangle)"},
+    {.key = "wear.calibration_percentile",
+     .field = [](Case& c) -> auto& { return c.wear.calibration_percentile; }, .unit = "%",
+     .range = open_closed(0, 100),
+     .description = "calibration = percentile: the per cent of the touched blade area whose wear is at most "
+                    "wear.target_depth_m"},
     {.key = "wear.mass_balance_tolerance",
      .field = [](Case& c) -> auto& { return c.wear.mass_balance_tolerance; }, .unit = "-",
      .range = open_closed(0, 1),

@@ -64,6 +64,12 @@ const std::map<std::string_view, DatasetDescription, std::less<>>& table() {
 
       {"/wear/alpha_m_per_W", {"m/W", "wear coefficient in use, W_E = alpha S_E; 0 until given or calibrated"}},
       {"/wear/alpha_calibrated", {"1", "1 when alpha was calibrated on the first window"}},
+      {"/wear/alpha_m3_per_W",
+       {"m^3/W", "wear.law = per_area: coefficient in use, W_E = alpha_A S_E / A_E; 0 until given or calibrated"}},
+      {"/wear/calibration_triangle", {"1", "triangle at the calibration statistic (wear.calibration); 0 if none"}},
+      {"/wear/calibration_relative_error",
+       {"1", "relative standard error of the calibration triangle's shear energy (of its disc's when smoothed); "
+             "0 if not calibrated"}},
       {"/wear/vertex_depth_m", {"m", "cumulative wear depth of each vertex (distance to the original surface)"}},
       {"/wear/last_depth_m", {"m", "per triangle: wear depth W_E of the last erosion"}},
       {"/wear/history/step", {"1", "step index after each erosion"}},
@@ -74,6 +80,7 @@ const std::map<std::string_view, DatasetDescription, std::less<>>& table() {
       {"/wear/history/max_depth_at_m", {"m", "where the largest vertex depth is, blade frame"}},
       {"/wear/history/blade_power_W", {"W", "mean blade power of the window"}},
       {"/wear/history/substeps", {"1", "sub-steps the node motion needed"}},
+      {"/wear/history/max_node_motion_m", {"m", "largest vertex displacement of the erosion (0 before format 7)"}},
 
       {"/run/step_index", {"1", "completed wear windows (checkpoint step-NNN)"}},
       {"/run/time_s", {"s", "simulated time since the start of init"}},

@@ -100,6 +100,9 @@ void walk_trajectory(S& s, V& v) {
   v.group("/wear");
   v.scalar("/wear/alpha_m_per_W", wear.alpha_m_per_W);
   v.scalar("/wear/alpha_calibrated", wear.alpha_calibrated);
+  v.optional_scalar("/wear/alpha_m3_per_W", wear.alpha_m3_per_W, 7);
+  v.optional_scalar("/wear/calibration_triangle", wear.calibration_triangle, 7);
+  v.optional_scalar("/wear/calibration_relative_error", wear.calibration_relative_error, 7);
   v.array("/wear/vertex_depth_m", wear.vertex_depth_m, "vertices");
   v.array("/wear/last_depth_m", wear.last_depth_m, "triangles");
   v.group("/wear/history");
@@ -111,6 +114,7 @@ void walk_trajectory(S& s, V& v) {
   v.vecs("/wear/history/max_depth_at_m", wear.max_depth_at_m, "erosions");
   v.array("/wear/history/blade_power_W", wear.blade_power_W, "erosions");
   v.array("/wear/history/substeps", wear.substeps, "erosions");
+  v.optional_array("/wear/history/max_node_motion_m", wear.max_node_motion_m, "erosions", 7);
 
   auto& clock = s.clock;
   v.group("/run");

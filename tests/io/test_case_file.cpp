@@ -315,8 +315,13 @@ TEST_CASE("schema help has one line per key", "[case]") {
   CHECK_THAT(help, Contains("one of: sphere"));
   CHECK_THAT(help, Contains("wear.driver"));
   CHECK_THAT(help, Contains("superquadric.max_failure_rate"));
-  // A header plus the 46 keys of the schema.
-  CHECK(std::count(help.begin(), help.end(), '\n') == 47);
+  // A header plus one line per key of the schema, counted as the resolved case file writes them.
+  const std::string resolved = wearstep::case_to_ini(wearstep::read_case_file(WEARSTEP_SOURCE_DIR "/cases/mini.ini"));
+  std::size_t keys = 0;
+  for (std::size_t at = 0; (at = resolved.find("\n", at)) != std::string::npos; ++at)
+    if (at + 1 < resolved.size() && resolved[at + 1] != '#' && resolved[at + 1] != '[' && resolved[at + 1] != '\n') ++keys;
+  CHECK(keys > 45);
+  CHECK(static_cast<std::size_t>(std::count(help.begin(), help.end(), '\n')) == keys + 1);
 }
 
 TEST_CASE("an unknown key is refused with file name and suggestion", "[case]") {

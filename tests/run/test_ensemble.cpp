@@ -183,6 +183,26 @@ TEST_CASE("erode pools the members' tallies, calibrates alpha on the pool, and r
   CHECK_THAT(one.output, Contains("\"median_relative_error_between_members\": null"));
 }
 
+TEST_CASE("flow members forked with another wear setting still pool, and erode under that setting", "[run][ensemble]") {
+  make_start();
+  const auto m = members_of(e("s0.h5"), "pool", 2);
+  const std::string sets = " --set wear.law=per_area --set wear.smoothing_length_m=0.001";
+  ok("fork " + m[0] + " -o " + e("law-m1.h5") + sets);
+  ok("fork " + m[1] + " -o " + e("law-m2.h5") + sets);
+  ok("erode " + e("law-m1.h5") + " " + e("law-m2.h5") + " -o " + e("law-pooled.h5"));
+  ok("erode " + m[0] + " " + m[1] + " -o " + e("law-plain.h5"));
+  const State p = read_checkpoint(e("law-pooled.h5")), plain = read_checkpoint(e("law-plain.h5"));
+  // The same pooled tally, eroded under the per-area law with smoothing instead of the paper's.
+  CHECK(p.tally.shear_energy_J == plain.tally.shear_energy_J);
+  CHECK(p.tally.members == 2);
+  CHECK(p.wear.alpha_m3_per_W > 0.0);
+  CHECK(p.wear.alpha_m_per_W == 0.0);
+  CHECK(plain.wear.alpha_m_per_W > 0.0);
+  CHECK(p.wear.last_depth_m != plain.wear.last_depth_m);
+  // A fork with a seed of the window's start is another member; a member of another start is not.
+  refused("erode " + e("law-m1.h5") + " " + m[1], e("pool-m2.h5"), "case");
+}
+
 TEST_CASE("members with a shorter window pool into one window of their summed duration", "[run][ensemble]") {
   make_start();
   const auto m = members_of(e("s0.h5"), "short", 2, " --set time.window_revolutions=0.02");

@@ -7,7 +7,7 @@
 namespace wearstep {
 
 inline constexpr const char* checkpoint_format_name = "wearstep-checkpoint";
-inline constexpr int checkpoint_format_version = 6;  // 2: shapes, orientations, principal inertia, warm starts, contact stats; 3: pair gaps; 4: image pairs (half bowl); 5: warm-start steps; 6: warm-start frames, pooled ensemble tallies, window-start key and members in the provenance
+inline constexpr int checkpoint_format_version = 7;  // 2: shapes, orientations, principal inertia, warm starts, contact stats; 3: pair gaps; 4: image pairs (half bowl); 5: warm-start steps; 6: warm-start frames, pooled ensemble tallies, window-start key and members in the provenance; 7: per-area wear coefficient, calibration point, node motion per erosion
 inline constexpr int checkpoint_format_oldest_readable = 2;  // version 2 files read with zero pair gaps
 
 // Writes `state` to `path` atomically: the data go to a temporary file beside `path`, which is

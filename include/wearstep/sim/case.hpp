@@ -77,6 +77,13 @@ struct WearSpec {
   std::string driver = "shear";        // "shear" (paper eq 5) or "slip" (Coulomb dissipation)
   double feature_angle_deg = 30.0;     // dihedral deviation above which an original edge is sharp
   double mass_balance_tolerance = 0.05; // |volume lost / sum W_E A_E - 1| allowed per erosion
+  // The law (docs/physics.md section 6): "per_triangle", W_E = alpha S_E (the paper), or
+  // "per_area", W_E = alpha_A S_E / A_E, which does not depend on the triangle size.
+  std::string law = "per_triangle";
+  double alpha_m3_per_W = 0.0;          // alpha_A of the per-area law; 0: calibrate on the first window
+  double smoothing_length_m = 0.0;      // radius of the surface disc the power per area is averaged over; 0: off
+  std::string calibration = "max";      // statistic of the field that gets target_depth_m: max or percentile
+  double calibration_percentile = 99.0; // for calibration = percentile: per cent of the touched area below it
 };
 
 struct InitSpec {

@@ -147,6 +147,11 @@ struct RunClock {
 struct WearState {
   double alpha_m_per_W = 0.0;              // W_E = alpha S_E; 0 until set (given or calibrated)
   std::int32_t alpha_calibrated = 0;       // 1: alpha was calibrated on the first window
+  double alpha_m3_per_W = 0.0;             // wear.law = per_area: W_E = alpha_A S_E / A_E; 0 until set
+  // Where the coefficient was calibrated (either law): the triangle at the calibration statistic
+  // and the relative standard error of its (disc's) shear energy; 0 and 0 when not calibrated.
+  std::int32_t calibration_triangle = 0;
+  double calibration_relative_error = 0.0;
   std::vector<double> vertex_depth_m;      // cumulative wear depth per vertex: distance to the original surface
   std::vector<double> last_depth_m;        // W_E of the last erosion, per triangle
   // History, one row per erosion (step index after the window).
@@ -158,6 +163,7 @@ struct WearState {
   std::vector<Vec3> max_depth_at_m;        // where (blade frame)
   std::vector<double> blade_power_W;       // mean blade power over the window
   std::vector<std::int32_t> substeps;
+  std::vector<double> max_node_motion_m;   // largest vertex displacement of the erosion
 };
 
 struct Provenance {

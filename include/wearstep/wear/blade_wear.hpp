@@ -14,8 +14,14 @@
 namespace wearstep {
 
 struct WearReport {
-  double alpha_m_per_W = 0.0;
+  double alpha_m_per_W = 0.0;        // the per-triangle law's coefficient (0 under wear.law = per_area)
+  double alpha = 0.0;                // the coefficient used: m/W (per_triangle) or m^3/W (per_area)
+  bool per_area = false;             // wear.law = per_area
   bool calibrated_now = false;       // alpha was calibrated on this window
+  int calibration_triangle = -1;     // where (calibrated_now only)
+  int calibration_disc_triangles = 0;        // triangles of its smoothing disc (1 unsmoothed)
+  double calibration_relative_error = 0.0;   // of its (disc's) shear energy, from the window's blocks
+  double max_node_motion_m = 0.0;    // largest vertex displacement of this erosion
   double window_s = 0.0;              // the window's duration (an ensemble's: its members' summed)
   double max_wear_m = 0.0;           // largest W_E of this window
   int max_wear_triangle = -1;
