@@ -9,6 +9,7 @@
 
 #include "cli.hpp"
 #include "wearstep/core/error.hpp"
+#include "wearstep/geometry/blade_mesh.hpp"
 #include "wearstep/geometry/mesh_measures.hpp"
 #include "wearstep/io/case.hpp"
 #include "wearstep/io/checkpoint.hpp"
@@ -44,6 +45,11 @@ struct Summary {
   std::vector<Hot> hottest;
   // Wear and statistics.
   double volume_m3 = 0.0, original_volume_m3 = 0.0;
+  // The mesh: its smallest triangle quality, and what mesh improvement (wear.min_triangle_quality)
+  // changed since step 0: triangles whose vertices differ from the unworn blade's, vertices whose
+  // unworn position was moved along the original surface.
+  double min_quality = 0.0;
+  std::int64_t triangles_reconnected = 0, vertices_relocated = 0;
   std::int64_t triangles_touched = 0;
   double median_rse = NAN;          // median relative standard error of S_E over touched triangles
   double energy_share_rse_10 = NAN; // share of the shear energy on triangles with RSE < 10%
@@ -94,6 +100,17 @@ Summary summarise(const std::string& path, const State& s) {
   }
   m.volume_m3 = mesh_volume_m3(s.blade.V_m, s.blade.F);
   m.original_volume_m3 = mesh_volume_m3(s.blade.V_original_m, s.blade.F);
+  m.min_quality = min_triangle_quality(s.blade.V_m, s.blade.F);
+  {
+    const TriangleMesh unworn = build_blade_mesh(m.c.blade_length_m(), m.c.blade.thickness_m, m.c.blade.height_m,
+                                                 m.c.blade.floor_clearance_m, m.c.blade.edge_length_m);
+    if (unworn.F.rows() == s.blade.F.rows() && unworn.V_m.rows() == s.blade.V_original_m.rows()) {
+      for (Eigen::Index f = 0; f < s.blade.F.rows(); ++f)
+        m.triangles_reconnected += unworn.F.row(f) != s.blade.F.row(f) ? 1 : 0;
+      for (Eigen::Index v = 0; v < s.blade.V_original_m.rows(); ++v)
+        m.vertices_relocated += unworn.V_m.row(v) != s.blade.V_original_m.row(v) ? 1 : 0;
+    }
+  }
   if (t.blocks_done >= 2) {
     std::vector<double> rse, energy;
     for (std::size_t f = 0; f < t.shear_energy_J.size(); ++f) {
@@ -197,6 +214,13 @@ void print_text(const Summary& m, const State& s) {
                   h.sliding_speed_m_s, static_cast<long long>(h.contact_steps), h.rse_blocks, h.rse_members);
     }
   }
+  std::printf("mesh            %lld triangles, smallest quality %.3f", static_cast<long long>(s.blade.F.rows()),
+              m.min_quality);
+  if (m.triangles_reconnected > 0 || m.vertices_relocated > 0)
+    std::printf("; mesh improvement since step 0: %lld triangles re-connected by edge flips, %lld vertices moved "
+                "along the surface", static_cast<long long>(m.triangles_reconnected),
+                static_cast<long long>(m.vertices_relocated));
+  std::printf("\n");
   const auto& w = s.wear;
   std::printf("wear            alpha %.4g m/W%s, %zu erosions, blade volume %.6g mm^3 (%.4g mm^3 lost since step 0)\n",
               w.alpha_m_per_W, w.alpha_calibrated ? " (calibrated)" : w.alpha_m_per_W > 0 ? " (given)" : " (not set yet)",
@@ -277,7 +301,9 @@ void print_json(const Summary& m, const State& s) {
     << ", \"blade\": " << num(m.overlaps.blade_m) << "},\n";
   o << "  \"blade\": {\"mean_torque_N_m\": " << num(m.mean_torque_N_m) << ", \"mean_power_W\": " << num(m.mean_power_W)
     << ", \"triangles\": " << s.blade.F.rows() << ", \"vertices\": " << s.blade.V_m.rows()
-    << ", \"volume_m3\": " << num(mesh_volume_m3(s.blade.V_m, s.blade.F)) << "},\n";
+    << ", \"volume_m3\": " << num(mesh_volume_m3(s.blade.V_m, s.blade.F)) << ", \"min_triangle_quality\": "
+    << num(m.min_quality) << ", \"triangles_reconnected\": " << m.triangles_reconnected
+    << ", \"vertices_relocated\": " << m.vertices_relocated << "},\n";
   o << "  \"tally\": {\"shear_energy_J\": " << num(m.shear_energy_J) << ", \"slip_energy_J\": " << num(m.slip_energy_J)
     << ", \"normal_impulse_N_s\": " << num(m.normal_impulse_N_s) << ", \"contact_steps\": " << m.contact_steps
     << ", \"contacts_started\": " << m.contacts_started << ", \"mean_shear_power_W\": "

@@ -20,6 +20,16 @@ void print_erosion(const WearReport& x, const BladeCrossing& b) {
               x.alpha_m_per_W, x.calibrated_now ? " (calibrated now)" : "", x.max_wear_m * 1e3,
               x.balance.volume_lost_m3 * 1e9, x.balance.expected_m3 * 1e9, x.balance.ratio, x.erosion.substeps,
               x.erosion.min_quality);
+  if (x.improve_ran) {
+    const MeshImproveReport& m = x.improve;
+    std::printf("  mesh improvement (min quality %.3f below wear.min_triangle_quality): %d flips, %d vertices moved, min "
+                "quality %.3f -> %.3f, volume change %.3g mm^3, largest vertex depth change %.3g mm, %.3g s; %s\n",
+                x.erosion.min_quality, m.flips, m.vertices_moved, m.min_quality_before, m.min_quality_after,
+                m.volume_change_m3 * 1e9, m.max_depth_change_m * 1e3, x.improve_wall_s,
+                x.improve_accepted ? "kept"
+                : x.improve_refusal.empty() ? "nothing to change"
+                                            : ("not kept: " + x.improve_refusal).c_str());
+  }
   std::printf("  deepest cumulative wear %.4g mm at (%.2f, %.2f, %.2f) mm; mesh valid, volume %.6g mm^3\n",
               x.max_vertex_depth_m * 1e3, x.max_vertex_depth_at_m.x() * 1e3, x.max_vertex_depth_at_m.y() * 1e3,
               x.max_vertex_depth_at_m.z() * 1e3, x.check.volume_m3 * 1e9);

@@ -169,6 +169,13 @@ constexpr KeySpec kSchema[] = {
      .field = [](Case& c) -> auto& { return c.wear.mass_balance_tolerance; }, .unit = "-",
      .range = open_closed(0, 1),
      .description = "largest accepted |volume lost / sum W_E A_E - 1| of one erosion"},
+    {.key = "wear.min_triangle_quality",
+     .field = [](Case& c) -> auto& { return c.wear.min_triangle_quality; }, .unit = "-",
+     .range = {{0.0, true}, {1.0, false}},
+     .description = "after an erosion leaving a triangle of quality (4 sqrt(3) A / sum l^2) below this, flip edges "
+                    "and move vertices within the surface to raise it (full bowl only); 0: off. 0.5: the mini "
+                    "blade stays above it for 12 windows without (the same bits), and improving costs "
+                    "milliseconds (docs/decisions.md)"},
 
     {.key = "neighbour.skin_fraction", .field = [](Case& c) -> auto& { return c.skin_fraction; },
      .unit = "-", .range = open_closed(0, 2),

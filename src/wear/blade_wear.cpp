@@ -1,14 +1,140 @@
 #include "wearstep/wear/blade_wear.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
+#include <optional>
+#include <tuple>
 
+#include "wearstep/geometry/closest_point.hpp"
 #include "wearstep/geometry/mesh_measures.hpp"
 #include "wearstep/wear/wear_measures.hpp"
 #include "wearstep/wear/wear_law.hpp"
 
 namespace wearstep {
+
+namespace {
+
+Vec3 row(const MatrixX3d& X, std::int32_t i) { return X.row(i).transpose(); }
+
+// Shares of a group's pooled sums: each new triangle's area over the group's.
+std::vector<double> area_shares(const MatrixX3d& V, const MatrixX3i& F, const std::vector<std::int32_t>& group) {
+  std::vector<double> share;
+  double total = 0.0;
+  for (const std::int32_t t : group) {
+    share.push_back(triangle_area_m2(V, F, t));
+    total += share.back();
+  }
+  for (double& w : share) w = total > 0.0 ? w / total : 1.0 / static_cast<double>(group.size());
+  return share;
+}
+
+void pool_and_share(std::vector<double>& x, const std::vector<std::int32_t>& group, const std::vector<double>& share,
+                    bool squares) {
+  if (x.empty()) return;
+  double sum = 0.0;
+  for (const std::int32_t t : group) sum += x[static_cast<std::size_t>(t)];
+  for (std::size_t k = 0; k < group.size(); ++k)
+    x[static_cast<std::size_t>(group[k])] = sum * (squares ? share[k] * share[k] : share[k]);
+}
+
+// Integer counts: shares rounded down, the rest one by one to the largest remainders (first
+// triangle of equals), so the group's total is kept.
+void pool_and_share(std::vector<std::int64_t>& x, const std::vector<std::int32_t>& group,
+                    const std::vector<double>& share) {
+  if (x.empty()) return;
+  std::int64_t sum = 0;
+  for (const std::int32_t t : group) sum += x[static_cast<std::size_t>(t)];
+  std::vector<std::int64_t> n(group.size());
+  std::vector<double> rest(group.size());
+  std::int64_t given = 0;
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    const double exact = static_cast<double>(sum) * share[k];
+    n[k] = static_cast<std::int64_t>(std::floor(exact));
+    rest[k] = exact - static_cast<double>(n[k]);
+    given += n[k];
+  }
+  while (given < sum) {
+    const auto k = static_cast<std::size_t>(std::max_element(rest.begin(), rest.end()) - rest.begin());
+    ++n[k];
+    rest[k] = -1.0;
+    ++given;
+  }
+  for (std::size_t k = 0; k < group.size(); ++k) x[static_cast<std::size_t>(group[k])] = n[k];
+}
+
+}  // namespace
+
+void carry_triangle_data(State& s, const MatrixX3d& V_before, const MatrixX3i& F_before, const ImprovedMesh& improved) {
+  const auto& groups = improved.report.flip_groups;
+  if (groups.empty()) return;
+  const MatrixX3d& V = improved.V_m;
+  const MatrixX3i& F = improved.F;
+  std::vector<std::int32_t> group_of(static_cast<std::size_t>(F.rows()), -1);
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (const std::int32_t t : groups[g]) group_of[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(g);
+
+  // Wall contacts: to the group's triangle nearest the particle centre, in the blade frame.
+  WallHistory& W = s.wall_history;
+  const double c = std::cos(s.blade.angle_rad), sn = std::sin(s.blade.angle_rad);
+  bool changed = false;
+  for (std::size_t h = 0; h < W.size(); ++h) {
+    if (W.wall[h] != static_cast<std::int32_t>(WallKind::blade)) continue;
+    const std::int32_t g = group_of[static_cast<std::size_t>(W.triangle[h])];
+    if (g < 0) continue;
+    const Vec3& xb = s.particles.x_m[static_cast<std::size_t>(W.particle_id[h])];
+    const Vec3 p(c * xb.x() + sn * xb.y(), -sn * xb.x() + c * xb.y(), xb.z());  // Rz(-angle)
+    double best = INFINITY;
+    std::int32_t nearest = W.triangle[h];
+    for (const std::int32_t t : groups[static_cast<std::size_t>(g)]) {
+      const double d2 = closest_point_on_triangle(p, row(V, F(t, 0)), row(V, F(t, 1)), row(V, F(t, 2))).distance2;
+      if (d2 < best) {
+        best = d2;
+        nearest = t;
+      }
+    }
+    changed = changed || nearest != W.triangle[h];
+    W.triangle[h] = nearest;
+  }
+  if (changed) {
+    std::vector<std::size_t> order(W.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return std::tuple(W.particle_id[a], W.wall[a], W.triangle[a]) < std::tuple(W.particle_id[b], W.wall[b], W.triangle[b]);
+    });
+    WallHistory sorted;
+    for (const std::size_t k : order) {
+      sorted.particle_id.push_back(W.particle_id[k]);
+      sorted.wall.push_back(W.wall[k]);
+      sorted.triangle.push_back(W.triangle[k]);
+      sorted.normal.push_back(W.normal[k]);
+      sorted.xi_m.push_back(W.xi_m[k]);
+    }
+    W = std::move(sorted);
+  }
+
+  Tally& T = s.tally;
+  for (const auto& group : groups) {
+    const std::vector<double> share = area_shares(V, F, group);
+    for (auto* x : {&T.shear_energy_J, &T.slip_energy_J, &T.normal_impulse_N_s, &T.sliding_distance_m,
+                    &T.contact_time_s, &T.shear_block_J})
+      pool_and_share(*x, group, share, false);
+    for (auto* x : {&T.shear_block_sq_J2, &T.member_shear_m2_J2}) pool_and_share(*x, group, share, true);
+    for (auto* x : {&T.contact_steps, &T.contacts_started}) pool_and_share(*x, group, share);
+    // The last erosion's depth: the group's mean, weighted by the areas it was applied to.
+    std::vector<double>& d = s.wear.last_depth_m;
+    if (d.empty()) continue;
+    double sum = 0.0, area = 0.0;
+    for (const std::int32_t t : group) {
+      const double a = triangle_area_m2(V_before, F_before, t);
+      sum += a * d[static_cast<std::size_t>(t)];
+      area += a;
+    }
+    const double mean = area > 0.0 ? sum / area : 0.0;
+    for (const std::int32_t t : group) d[static_cast<std::size_t>(t)] = mean;
+  }
+}
 
 WearReport erode_blade(const Case& c, State& s) {
   WearReport r;
@@ -55,11 +181,48 @@ WearReport erode_blade(const Case& c, State& s) {
     throw MeshRejected(o.str(), V, s.blade.F);
   }
 
-  s.blade.V_m = V;
+  // Mesh improvement of the eroded mesh (a full bowl only: the half bowl pairs triangles with
+  // their half-turn images, which a one-sided improvement would break).
+  std::optional<ImprovedMesh> improved;
+  if (c.wear.min_triangle_quality > 0.0 && !c.bowl.half() && r.erosion.min_quality < c.wear.min_triangle_quality) {
+    const auto t0 = std::chrono::steady_clock::now();
+    MeshImproveOptions options;
+    options.quality_threshold = c.wear.min_triangle_quality;
+    r.improve_ran = true;
+    ImprovedMesh m;
+    try {
+      m = improve_mesh(V, s.blade.F, s.blade.V_original_m, features, options);
+    } catch (const Error& e) {
+      r.improve_refusal = std::string("the improvement failed: ") + e.what();
+    }
+    r.improve = m.report;
+    if (r.improve_refusal.empty() && (m.report.flips > 0 || m.report.vertices_moved > 0)) {
+      const MeshCheck check = validate_mesh(m.V_m, m.F);
+      const MeshFeatures kept = detect_features(m.V_original_m, m.F, c.wear.feature_angle_deg);
+      if (!check.ok) {
+        r.improve_refusal = "the improved mesh fails validation: " + check.failed_check + " (" + check.detail + ")";
+      } else if (kept.feature_edges != features.feature_edges || kept.kind != features.kind) {
+        r.improve_refusal = "the improved mesh changes the feature edges";
+      } else {
+        r.improve_accepted = true;
+        r.check = check;
+        improved = std::move(m);
+      }
+    }
+    r.improve_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
   WearState& w = s.wear;
   w.alpha_m_per_W = alpha;
   if (r.calibrated_now) w.alpha_calibrated = 1;
   w.last_depth_m = depth_m;
+  if (improved) {
+    carry_triangle_data(s, V, s.blade.F, *improved);
+    V = improved->V_m;
+    s.blade.F = improved->F;
+    s.blade.V_original_m = improved->V_original_m;
+  }
+  s.blade.V_m = V;
   w.vertex_depth_m = vertex_wear_depth(s.blade.V_m, s.blade.V_original_m, s.blade.F);
   for (std::size_t v = 0; v < w.vertex_depth_m.size(); ++v) {
     if (w.vertex_depth_m[v] > r.max_vertex_depth_m) {

@@ -315,8 +315,8 @@ TEST_CASE("schema help has one line per key", "[case]") {
   CHECK_THAT(help, Contains("one of: sphere"));
   CHECK_THAT(help, Contains("wear.driver"));
   CHECK_THAT(help, Contains("superquadric.max_failure_rate"));
-  // A header plus the 46 keys of the schema.
-  CHECK(std::count(help.begin(), help.end(), '\n') == 47);
+  // A header plus the 47 keys of the schema.
+  CHECK(std::count(help.begin(), help.end(), '\n') == 48);
 }
 
 TEST_CASE("an unknown key is refused with file name and suggestion", "[case]") {

@@ -77,6 +77,9 @@ struct WearSpec {
   std::string driver = "shear";        // "shear" (paper eq 5) or "slip" (Coulomb dissipation)
   double feature_angle_deg = 30.0;     // dihedral deviation above which an original edge is sharp
   double mass_balance_tolerance = 0.05; // |volume lost / sum W_E A_E - 1| allowed per erosion
+  // After an erosion whose worn mesh has a triangle of quality below this, the mesh is improved
+  // (wear/mesh_improve.hpp); 0: never. Not in a half bowl (docs/physics.md section 7).
+  double min_triangle_quality = 0.5;
 };
 
 struct InitSpec {

@@ -8,6 +8,7 @@
 #include "wearstep/sim/case.hpp"
 #include "wearstep/state/state.hpp"
 #include "wearstep/wear/erosion.hpp"
+#include "wearstep/wear/mesh_improve.hpp"
 #include "wearstep/wear/validate.hpp"
 #include "wearstep/wear/wear_measures.hpp"
 
@@ -24,6 +25,14 @@ struct WearReport {
   MeshCheck check;
   double max_vertex_depth_m = 0.0;   // cumulative, after this erosion
   Vec3 max_vertex_depth_at_m = Vec3::Zero();
+  // The mesh improvement after the erosion (wear.min_triangle_quality): whether it ran, whether
+  // its mesh passed the checks and replaced the eroded one (else why not), what it did, and its
+  // wall time (validation included).
+  bool improve_ran = false;
+  bool improve_accepted = false;
+  std::string improve_refusal;
+  MeshImproveReport improve;
+  double improve_wall_s = 0.0;
 };
 
 // A worn mesh that failed validation or the mass balance: never written as a checkpoint, but
@@ -35,8 +44,23 @@ class MeshRejected : public Error {
   MatrixX3i F;
 };
 
+// After an improvement changed F (before: the eroded mesh, improved: what replaces it), carries
+// what the state keys by triangle over to the new triangles; only the triangles of
+// improved.report.flip_groups change. Each group covers the same surface before and after, so
+// - wall contacts (WallHistory) on a group's triangle go to the group's new triangle nearest to
+//   the particle's centre (blade frame), and the wall history is sorted again by (particle id,
+//   wall, triangle);
+// - the tally's sums (energies, impulse, distance, time, counts) of a group are pooled and shared
+//   among its new triangles in proportion to their areas (counts by largest remainder, so they
+//   still add up), its sums of squares by the squares of those shares;
+// - last_depth_m takes the group's area-weighted mean depth on every new triangle.
+void carry_triangle_data(State& s, const MatrixX3d& V_before, const MatrixX3i& F_before, const ImprovedMesh& improved);
+
 // Erodes the blade of a state whose window just completed. A pooled tally (Tally::members >= 2)
-// counts as members x the window's duration. Throws WornThroughError (nothing changed in the
+// counts as members x the window's duration. With wear.min_triangle_quality > 0 (full bowl) and
+// a worn triangle below it, the eroded and validated mesh is then improved (improve_mesh) and
+// replaces the eroded one if it passes validate_mesh and keeps the feature edges; the mass
+// balance is that of the erosion. Throws WornThroughError (nothing changed in the
 // blade), MeshRejected, or Error.
 WearReport erode_blade(const Case& c, State& s);
 
