@@ -19,7 +19,7 @@ struct MeshImproveOptions {
   // An edge is flipped only where the worn quad is this flat: the two triangles before the flip,
   // and the two after, differ in normal by at most this angle, so the flip hardly changes the
   // surface or the volume.
-  double max_flip_dihedral_deg = 2.0;
+  double max_flip_dihedral_deg = 5.0;
   // A relocated face vertex's worn ring must be this flat (every ring triangle's normal within
   // this angle of the vertex normal), a ridge vertex's two ridge segments this straight.
   double max_relocation_bend_deg = 2.0;
