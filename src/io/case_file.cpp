@@ -227,7 +227,7 @@ void check_consistency(const Case& c, const std::string& where) {
            ": at least 2 are needed");
   }
   // Each law has its own coefficient, in its own unit: one given for the other law is a mistake
-  // (a literature alpha converts, docs/physics.md section 6).
+  // (a literature alpha converts, docs/physics.md section 7).
   if (c.wear.law == "per_area" && c.wear.alpha_m_per_W > 0.0) {
     refuse(where + ": wear.alpha_m_per_W = " + f(c.wear.alpha_m_per_W) + " m/W is the per-triangle law's "
            "coefficient, but wear.law = per_area: give wear.alpha_m3_per_W (alpha_A = alpha x the mean triangle "

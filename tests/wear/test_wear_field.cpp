@@ -1,4 +1,4 @@
-// The wear field (wear/wear_field.hpp, docs/physics.md section 6): the per-area law against the
+// The wear field (wear/wear_field.hpp, docs/physics.md section 7): the per-area law against the
 // per-triangle law on one surface meshed at three resolutions, smoothing over surface discs that
 // stop at sharp edges and keep each face's total, and a calibration statistic that one noisy
 // triangle does not move.

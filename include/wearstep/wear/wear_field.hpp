@@ -1,6 +1,6 @@
 #pragma once
 // From a window's mean power per triangle to the field the wear law multiplies by its
-// coefficient (docs/physics.md section 6): the paper's power per triangle, or power per unit
+// coefficient (docs/physics.md section 7): the paper's power per triangle, or power per unit
 // area, either as tallied or averaged over a disc on the blade surface that never crosses a
 // feature edge; and the statistic of that field that calibrates the coefficient. Pure functions
 // over V/F meshes.
