@@ -34,7 +34,7 @@ out: results/mini
 # comparison table and figure. start: fork for keys a fork may change (contact.friction,
 # contact.restitution, blade.rpm, ...), init for keys the state was built with (clearances,
 # particle sizes: blade.floor_clearance_m, particles.d_min_m, ...), which start a new run with the
-# lifespan's alpha given as wear.alpha_m_per_W.
+# lifespan's coefficient given (wear.alpha_m3_per_W under the per-area law, else wear.alpha_m_per_W).
 sweep:
   key: contact.friction
   values: [0.3, 0.5]

@@ -36,7 +36,9 @@ def branch_row(path, windows):
         lost = np.asarray(h["volume_lost_m3"][()])
         power = np.asarray(h["blade_power_W"][()])
         depth = np.asarray(h["max_depth_m"][()])
-        alpha = float(f["/wear/alpha_m_per_W"][()])
+        # The coefficient of the law in use: the per-area one (format 7) where it is set.
+        alpha_area = float(f["/wear/alpha_m3_per_W"][()]) if "/wear/alpha_m3_per_W" in f else 0.0
+        alpha, unit = (alpha_area, "m^3/W") if alpha_area > 0 else (float(f["/wear/alpha_m_per_W"][()]), "m/W")
         step_index = int(f["/run/step_index"][()])
     # The branch's own windows: those after the lifespan step it started from. A forked branch
     # carries the lifespan's history before it; an init branch has only its own.
@@ -47,7 +49,8 @@ def branch_row(path, windows):
         "volume_lost_m3": float(lost[mine].sum()),
         "max_depth_m": float(depth[-1]) if depth.size else 0.0,
         "mean_blade_power_W": float(power[mine].mean()) if mine.any() else float("nan"),
-        "alpha_m_per_W": alpha,
+        "alpha": alpha,
+        "alpha_unit": unit,
     }
 
 
@@ -64,7 +67,7 @@ def main():
     if len(a.values) != len(a.checkpoints):
         raise ValueError(f"{len(a.values)} values but {len(a.checkpoints)} checkpoints")
     rows = [branch_row(c, a.windows) for c in a.checkpoints]
-    cols = ["steps", "volume_lost_m3", "max_depth_m", "mean_blade_power_W", "alpha_m_per_W"]
+    cols = ["steps", "volume_lost_m3", "max_depth_m", "mean_blade_power_W", "alpha", "alpha_unit"]
     with open(a.table, "w") as out:
         out.write("\t".join([a.key] + cols) + "\n")
         for v, r in zip(a.values, rows):
@@ -87,7 +90,7 @@ def main():
             ax.set_xticklabels(labels)
         ax.set_ylim(bottom=0.0)
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"sweep of {a.key}: {rows[0]['steps']} wear windows per branch, alpha {rows[0]['alpha_m_per_W']:.4g} m/W")
+    fig.suptitle(f"sweep of {a.key}: {rows[0]['steps']} wear windows per branch, alpha {rows[0]['alpha']:.4g} {rows[0]['alpha_unit']}")
     fig.savefig(a.figure, dpi=120)
 
 
