@@ -10,6 +10,13 @@ endif()
 
 option(WEARSTEP_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(WEARSTEP_BUILD_BENCH "Build the benchmark programs of bench/ (CI builds them so they keep compiling)" OFF)
+# The host's instruction set (AVX2, FMA, ...) and fused multiply-adds where the compiler finds
+# them: the same bits for any thread count and split on one such build, other bits than the
+# portable build's (docs/performance.md, "Native builds").
+option(WEARSTEP_NATIVE "Compile for this host's instruction set (-march=native -ffp-contract=fast)" OFF)
+if(WEARSTEP_NATIVE)
+  add_compile_options(-march=native -ffp-contract=fast)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)
