@@ -17,6 +17,8 @@
 #
 # Usage: bash bench/bench.sh
 #   BENCH_CASES="mini mini-sq case3-sphere case3"  BENCH_STEPS=3000  BENCH_THREADS="1 2"
+#   (any thread counts up to the core count, e.g. "1 2 4 8 16": speed-up and parallel efficiency
+#   against 1 thread; more threads than cores are refused unless BENCH_OVERSUBSCRIBE=1)
 #   BENCH_LIGGGHTS="mini case3-sphere"   (cases also run with LIGGGHTS; "" to skip)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,6 +34,14 @@ sq_warmup=${BENCH_SQ_WARMUP_REV:-0.12}
 sq_steps=${BENCH_SQ_STEPS:-$((steps / 6))}
 liggghts_cases=${BENCH_LIGGGHTS-"mini case3-sphere"}
 [ -x "$bin" ] || { echo "build first: bash tools/setup.sh" >&2; exit 1; }
+# More threads than cores time the operating system's scheduler, not the engine's scaling.
+for t in $threads; do
+  if [ "$t" -gt "$(nproc)" ] && [ "${BENCH_OVERSUBSCRIBE:-0}" != 1 ]; then
+    echo "bench: BENCH_THREADS has $t threads but this machine has $(nproc) cores: a scaling figure needs" \
+         "a machine with that many (BENCH_OVERSUBSCRIBE=1 runs it anyway)" >&2
+    exit 2
+  fi
+done
 mkdir -p "$dir"
 
 # case file and --set arguments of a bench case name
@@ -101,8 +111,8 @@ fi
 
 echo
 echo "wearstep engine benchmark, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, ${steps} time steps per run (super-quadrics: ${sq_steps})"
-printf '%-13s %9s %3s %12s %12s %10s %12s %9s %8s %9s %10s %9s\n' case particles thr "M p-steps/s" "M contacts/s" \
-  "ns/contact" "contacts/p-s" "bytes/p" speed-up "SQ iters" "fallback" "failed"
+printf '%-13s %9s %3s %12s %12s %10s %12s %9s %8s %6s %9s %10s %9s\n' case particles thr "M p-steps/s" "M contacts/s" \
+  "ns/contact" "contacts/p-s" "bytes/p" speed-up effic "SQ iters" "fallback" "failed"
 declare -A one rate
 for r in "${results[@]}"; do
   read -r c n t ps cs cpp mem it fb fl <<<"$r"
@@ -111,10 +121,12 @@ for r in "${results[@]}"; do
   ns=$(awk -v cs="$cs" -v t="$t" 'BEGIN{ if (cs > 0) printf "%.1f", 1000.0 * t / cs; else print "-" }')
   bpp=$(awk -v m="$mem" -v n="$n" 'BEGIN{ printf "%.0f", m * 1048576 / n }')
   sp=$(awk -v a="${one[$c]:-0}" -v b="$ps" 'BEGIN{ if (a > 0) printf "%.2f", b / a; else print "-" }')
-  printf '%-13s %9s %3s %12s %12s %10s %12s %9s %8s %9s %10s %9s\n' "$c" "$n" "$t" "$ps" "$cs" "$ns" "$cpp" "$bpp" "$sp" \
-    "${it:--}" "${fb:--}" "${fl:--}"
+  eff=$(awk -v a="${one[$c]:-0}" -v b="$ps" -v t="$t" 'BEGIN{ if (a > 0) printf "%.2f", b / a / t; else print "-" }')
+  printf '%-13s %9s %3s %12s %12s %10s %12s %9s %8s %6s %9s %10s %9s\n' "$c" "$n" "$t" "$ps" "$cs" "$ns" "$cpp" "$bpp" "$sp" \
+    "$eff" "${it:--}" "${fb:--}" "${fl:--}"
 done
-echo "(ns/contact: thread-seconds per contact evaluated; bytes/p: peak resident memory of the whole"
+echo "(speed-up: against 1 thread of the same case; effic: parallel efficiency, speed-up / threads;"
+echo " ns/contact: thread-seconds per contact evaluated; bytes/p: peak resident memory of the whole"
 echo " process, blade mesh and I/O buffers included, over the particle count; SQ iters: Newton"
 echo " iterations per super-quadric search; fallback, failed: their rates)"
 # Super-quadric cost per particle-step relative to spheres, same scene and thread count.
