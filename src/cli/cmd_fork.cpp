@@ -123,7 +123,7 @@ int cmd_fork(const std::vector<std::string>& args) {
         s.wear.alpha_calibrated = 0;
       } else if (after.wear.target_depth_m != before.wear.target_depth_m && state_alpha > 0.0) {
         throw Error("wear.target_depth_m only calibrates alpha on the first window, and alpha is already " +
-                    [&] { char b[32]; std::snprintf(b, sizeof b, "%.6g", state_alpha); return std::string(b); }() + (per_area ? " m^3/W; change wear.alpha_m3_per_W" : " m/W; change wear.alpha_m_per_W") +
+                    num(state_alpha) + (per_area ? " m^3/W; change wear.alpha_m3_per_W" : " m/W; change wear.alpha_m_per_W") +
                     " instead");
       }
       s.case_text = case_to_ini(after);

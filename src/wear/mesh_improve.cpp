@@ -12,10 +12,9 @@
 
 #include "mesh_input.hpp"
 #include "wearstep/core/error.hpp"
-#include "wearstep/geometry/closest_point.hpp"
 #include "wearstep/geometry/mesh_adjacency.hpp"
 #include "wearstep/geometry/mesh_measures.hpp"
-#include "wearstep/geometry/triangle_grid.hpp"
+#include "wearstep/wear/wear_measures.hpp"
 
 namespace wearstep {
 
@@ -61,45 +60,6 @@ struct Groups {
     b = find(b);
     if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
   }
-};
-
-// Distance from a point to the original surface, which improvement leaves unchanged as a set:
-// the grid and triangles of the surface as it was given.
-class OriginalSurface {
- public:
-  OriginalSurface(const MatrixX3d& V0, const MatrixX3i& F) : V0_(V0), F_(F), grid_(build_triangle_grid(V0, F)) {
-    seen_.assign(static_cast<std::size_t>(F.rows()), -1);
-  }
-  // `on_surface`: a point of the original surface (the vertex's original position), which bounds
-  // the search to the ball through it.
-  double distance_m(const Vec3& p, const Vec3& on_surface) {
-    ++query_;
-    double best2 = (p - on_surface).squaredNorm();
-    if (best2 == 0.0) return 0.0;
-    const double radius = std::sqrt(best2);
-    const auto c0 = grid_.cell_of(p - Vec3::Constant(radius)), c1 = grid_.cell_of(p + Vec3::Constant(radius));
-    for (int k = c0[2]; k <= c1[2]; ++k)
-      for (int j = c0[1]; j <= c1[1]; ++j)
-        for (int c = c0[0]; c <= c1[0]; ++c) {
-          const std::size_t cell = grid_.cell_id(c, j, k);
-          for (const std::int32_t *s = grid_.cell_begin(cell), *end = grid_.cell_end(cell); s != end; ++s) {
-            const auto f = static_cast<std::size_t>(*s);
-            if (seen_[f] == query_) continue;
-            seen_[f] = query_;
-            const ClosestPoint cp = closest_point_on_triangle(p, row(V0_, F_(*s, 0)), row(V0_, F_(*s, 1)),
-                                                              row(V0_, F_(*s, 2)));
-            best2 = std::min(best2, cp.distance2);
-          }
-        }
-    return std::sqrt(best2);
-  }
-
- private:
-  MatrixX3d V0_;
-  MatrixX3i F_;
-  TriangleGrid grid_;
-  std::vector<std::int64_t> seen_;
-  std::int64_t query_ = 0;
 };
 
 void check_options(const MeshImproveOptions& o) {

@@ -8,6 +8,7 @@
 
 #include "wearstep/core/error.hpp"
 #include "wearstep/geometry/mesh_measures.hpp"
+#include "wearstep/wear/wear_law.hpp"
 
 namespace wearstep {
 
@@ -125,9 +126,8 @@ CalibrationPoint calibration_point(const std::vector<double>& field, const std::
                                    const std::string& rule, double percentile) {
   CalibrationPoint best;
   if (rule == "max") {
-    for (std::size_t f = 0; f < field.size(); ++f)
-      if (field[f] > best.value) best = {static_cast<std::int32_t>(f), field[f]};
-    return best;
+    const HottestTriangle hot = hottest_triangle(field);
+    return {hot.triangle, hot.power_W};
   }
   if (rule != "percentile") throw Error("calibration_point: unknown rule '" + rule + "' (max or percentile)");
   if (!(percentile > 0.0 && percentile <= 100.0))

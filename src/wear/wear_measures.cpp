@@ -22,36 +22,42 @@ Vec3 row(const MatrixX3d& X, std::int32_t i) { return X.row(i).transpose(); }
 
 }  // namespace
 
+OriginalSurface::OriginalSurface(const MatrixX3d& V0, const MatrixX3i& F)
+    : V0_(V0), F_(F), grid_(build_triangle_grid(V0, F)), seen_(static_cast<std::size_t>(F.rows()), -1) {}
+
+double OriginalSurface::distance_m(const Vec3& p, const Vec3& on_surface) {
+  ++query_;
+  double best2 = (p - on_surface).squaredNorm();
+  if (best2 == 0.0) return 0.0;
+  // The answer is within the distance to the given surface point: only the cells overlapping
+  // that ball need a look.
+  const double radius = std::sqrt(best2);
+  const auto c0 = grid_.cell_of(p - Vec3::Constant(radius)), c1 = grid_.cell_of(p + Vec3::Constant(radius));
+  for (int k = c0[2]; k <= c1[2]; ++k)
+    for (int j = c0[1]; j <= c1[1]; ++j)
+      for (int c = c0[0]; c <= c1[0]; ++c) {
+        const std::size_t cell = grid_.cell_id(c, j, k);
+        for (const std::int32_t *s = grid_.cell_begin(cell), *end = grid_.cell_end(cell); s != end; ++s) {
+          const auto f = static_cast<std::size_t>(*s);
+          if (seen_[f] == query_) continue;
+          seen_[f] = query_;
+          const ClosestPoint cp =
+              closest_point_on_triangle(p, row(V0_, F_(*s, 0)), row(V0_, F_(*s, 1)), row(V0_, F_(*s, 2)));
+          best2 = std::min(best2, cp.distance2);
+        }
+      }
+  return std::sqrt(best2);
+}
+
 std::vector<double> vertex_wear_depth(const MatrixX3d& V, const MatrixX3d& V_original, const MatrixX3i& F) {
   check_indices(V_original, F, "vertex_wear_depth");
   if (V.rows() != V_original.rows() || !V.allFinite())
     throw Error("vertex_wear_depth: the worn mesh does not match the original mesh");
-  const TriangleGrid grid = build_triangle_grid(V_original, F);
+  OriginalSurface surface(V_original, F);
   std::vector<double> depth(static_cast<std::size_t>(V.rows()), 0.0);
-  std::vector<Eigen::Index> seen(static_cast<std::size_t>(F.rows()), -1);
-  for (Eigen::Index i = 0; i < V.rows(); ++i) {
-    const Vec3 p = V.row(i).transpose();
-    // The vertex's own original position lies on the original surface, so the answer is within
-    // that radius: only the cells overlapping that ball need a look.
-    double best2 = (p - V_original.row(i).transpose()).squaredNorm();
-    if (best2 == 0.0) continue;
-    const double radius = std::sqrt(best2);
-    const auto c0 = grid.cell_of(p - Vec3::Constant(radius)), c1 = grid.cell_of(p + Vec3::Constant(radius));
-    for (int k = c0[2]; k <= c1[2]; ++k)
-      for (int j = c0[1]; j <= c1[1]; ++j)
-        for (int c = c0[0]; c <= c1[0]; ++c) {
-          const std::size_t cell = grid.cell_id(c, j, k);
-          for (const std::int32_t *s = grid.cell_begin(cell), *end = grid.cell_end(cell); s != end; ++s) {
-            const std::int32_t f = *s;
-            if (seen[static_cast<std::size_t>(f)] == i) continue;
-            seen[static_cast<std::size_t>(f)] = i;
-            const ClosestPoint cp = closest_point_on_triangle(p, row(V_original, F(f, 0)), row(V_original, F(f, 1)),
-                                                              row(V_original, F(f, 2)));
-            best2 = std::min(best2, cp.distance2);
-          }
-        }
-    depth[static_cast<std::size_t>(i)] = std::sqrt(best2);
-  }
+  // The vertex's own original position lies on the original surface.
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    depth[static_cast<std::size_t>(i)] = surface.distance_m(V.row(i).transpose(), V_original.row(i).transpose());
   return depth;
 }
 

@@ -41,6 +41,21 @@ std::vector<bool> front(const MatrixX3d& V, const MatrixX3i& F) {
   return out;
 }
 
+// The box meshed at edge_m with what the tests read of it: features, areas, the front face.
+struct MeshedBox {
+  TriangleMesh m;
+  MeshFeatures features;
+  std::vector<double> a;
+  std::vector<bool> on;
+};
+MeshedBox meshed_box(double edge_m) {
+  MeshedBox b{box(edge_m), {}, {}, {}};
+  b.features = detect_features(b.m.V_m, b.m.F);
+  b.a = areas(b.m.V_m, b.m.F);
+  b.on = front(b.m.V_m, b.m.F);
+  return b;
+}
+
 // A state holding only the blade and a window's tally: what erode_blade reads.
 State blade_state(const TriangleMesh& m, const std::vector<double>& power_W, double window_s) {
   State s;
@@ -74,9 +89,8 @@ TEST_CASE("per-area law: one uniform load on three meshes wears one depth, per-t
   std::vector<double> area_front;  // one front triangle's area per mesh
   std::vector<double> depth_per_triangle;
   for (const double edge : {0.001, 0.0005, 0.00025}) {
-    const TriangleMesh m = box(edge);
-    const auto a = areas(m.V_m, m.F);
-    const auto on = front(m.V_m, m.F);
+    const MeshedBox meshed = meshed_box(edge);
+    const auto& [m, features, a, on] = meshed;
     std::vector<double> power(a.size(), 0.0);
     for (std::size_t f = 0; f < a.size(); ++f)
       if (on[f]) power[f] = q_W_m2 * a[f];
@@ -96,7 +110,6 @@ TEST_CASE("per-area law: one uniform load on three meshes wears one depth, per-t
       }
     // Face vertices of the front (a ridge vertex slides along the unworn face next to it, so its
     // distance to the original surface is not the depth).
-    const MeshFeatures features = detect_features(m.V_m, m.F);
     for (Eigen::Index v = 0; v < m.V_m.rows(); ++v)
       if (m.V_m(v, 1) == 0.5 * kThickness && features.kind[static_cast<std::size_t>(v)] == VertexKind::face) {
         lo = std::min(lo, s.wear.vertex_depth_m[static_cast<std::size_t>(v)]);
@@ -124,10 +137,8 @@ TEST_CASE("per-area law: one uniform load on three meshes wears one depth, per-t
 
 TEST_CASE("smoothing: a single hot triangle spreads within its disc, stops at a sharp edge and keeps its face's total",
           "[wear][field]") {
-  const TriangleMesh m = box(0.00025);
-  const MeshFeatures features = detect_features(m.V_m, m.F);
-  const auto a = areas(m.V_m, m.F);
-  const auto on = front(m.V_m, m.F);
+  const MeshedBox fine = meshed_box(0.00025);
+  const auto& [m, features, a, on] = fine;
   const auto region = face_regions(m.F, features);
   CHECK(std::set<std::int32_t>(region.begin(), region.end()).size() == 6);  // the box's six faces
 
@@ -178,10 +189,8 @@ TEST_CASE("smoothing: a single hot triangle spreads within its disc, stops at a 
 
 TEST_CASE("smoothing leaves a field of constant power per area unchanged, and keeps the erosion's mass balance",
           "[wear][field]") {
-  const TriangleMesh m = box(0.0005);
-  const MeshFeatures features = detect_features(m.V_m, m.F);
-  const auto a = areas(m.V_m, m.F);
-  const auto on = front(m.V_m, m.F);
+  const MeshedBox medium = meshed_box(0.0005);
+  const auto& [m, features, a, on] = medium;
   std::vector<double> power(a.size());
   for (std::size_t f = 0; f < a.size(); ++f) power[f] = 3.5 * a[f];
   const SmoothedDensity sd = smooth_power_density(m.V_m, m.F, features, power, a, 0.0015);
@@ -259,9 +268,8 @@ TEST_CASE("calibration: a percentile of the field is not moved by one outlier, t
 
 TEST_CASE("calibration through erode_blade: the case's statistic gets the target depth, recorded in the state",
           "[wear][field]") {
-  const TriangleMesh m = box(0.0005);
-  const auto a = areas(m.V_m, m.F);
-  const auto on = front(m.V_m, m.F);
+  const MeshedBox medium = meshed_box(0.0005);
+  const auto& [m, features, a, on] = medium;
   std::vector<double> power(a.size(), 0.0);
   std::size_t n = 0;
   for (std::size_t f = 0; f < a.size(); ++f)
