@@ -79,8 +79,11 @@ def cmd_flows(args):
 def pooled(d, edge, variant, members):
     """Erode of members (1-based indices) forked with the variant's settings; cached."""
     ld = level_dir(d, edge)
-    name, _, settings = variant
-    settings = dict(settings)
+    name, _, variant_settings = variant
+    # The paper's law at the paper's 0.25 mm unless the variant says otherwise, as the committed
+    # study was made (the case files' own wear settings moved later).
+    settings = dict(study.PINNED)
+    settings.update(variant_settings)
     for key, x in settings.items():
         if isinstance(x, str) and x.startswith("from:"):
             src = pooled(d, 500, VARIANT[x[5:]], [1])

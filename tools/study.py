@@ -171,10 +171,12 @@ PLANS = {
     },
 }
 
-# Every run of every plan uses the paper's per-triangle wear law, unsmoothed, as the committed
-# studies were made (the case files moved to the per-area law later, docs/speed-accuracy.md):
-# the worn-blade error compares depths made by the same law.
-PINNED = {"wear.law": "per_triangle", "wear.smoothing_length_m": "0"}
+# Every run of every plan uses the paper's per-triangle wear law, unsmoothed and calibrated to the
+# paper's 0.25 mm on the hottest triangle, as the committed studies were made (the case files moved
+# to the smoothed per-area law and a 0.1 mm target later, docs/speed-accuracy.md): the worn-blade
+# error compares depths made by the same law, and a rerun reproduces the committed references.
+PINNED = {"wear.law": "per_triangle", "wear.smoothing_length_m": "0", "wear.calibration": "max",
+          "wear.target_depth_m": "0.00025"}
 
 BIN_M = 0.001
 COARSE_BIN_M = 0.004  # bins of 4 mm: the radial wear profile, with less sampling noise
@@ -669,7 +671,7 @@ def cmd_noise(args):
         flows.append(mflow)
         if os.path.exists(mflow):
             continue
-        wearstep("fork", start, "-o", mstart, "--seed", k,
+        wearstep("fork", start, "-o", mstart, "--seed", k, *sets(PINNED),
                  "--set", "time.window_revolutions=%s" % args.revolutions, "--force", capture=True)
         log("flow member %d of %d (%s rev)" % (k, n_max, args.revolutions))
         wearstep("flow", mstart, "-o", mflow, "--threads", args.threads, "--quiet", "--force")

@@ -230,7 +230,7 @@ void print_text(const Summary& m, const State& s) {
               "lost since step 0)\n",
               m.c.wear.law.c_str(), alpha, per_area ? "m^3/W" : "m/W",
               w.alpha_calibrated ? " (calibrated)" : alpha > 0 ? " (given)" : " (not set yet)",
-              m.c.wear.smoothing_length_m > 0 ? (std::to_string(m.c.wear.smoothing_length_m * 1e3) + " mm").c_str() : "off",
+              m.c.wear.smoothing_length_m > 0 ? (num(m.c.wear.smoothing_length_m * 1e3) + " mm").c_str() : "off",
               w.window.size(), m.volume_m3 * 1e9, (m.original_volume_m3 - m.volume_m3) * 1e9);
   if (w.alpha_calibrated && w.calibration_relative_error > 0.0)
     std::printf("                calibrated (wear.calibration = %s) on triangle %d, its shear energy known to %.3g "

@@ -296,10 +296,12 @@ TEST_CASE("calibration through erode_blade: the case's statistic gets the target
 
 TEST_CASE("case keys: each wear law takes only its own coefficient", "[wear][field][case]") {
   const std::string mini = std::string(WEARSTEP_SOURCE_DIR) + "/cases/mini.ini";
-  CHECK(read_case_file(mini, {"wear.law=per_area"}).wear.law == "per_area");
+  CHECK(read_case_file(mini).wear.law == "per_area");  // the shipped cases use the per-area law
+  CHECK(read_case_file(mini, {"wear.law=per_triangle"}).wear.law == "per_triangle");
   CHECK_THROWS_WITH(read_case_file(mini, {"wear.law=per_area", "wear.alpha_m_per_W=3e-6"}),
                     Catch::Contains("wear.alpha_m_per_W") && Catch::Contains("wear.alpha_m3_per_W"));
-  CHECK_THROWS_WITH(read_case_file(mini, {"wear.alpha_m3_per_W=1e-12"}), Catch::Contains("wear.law = per_triangle"));
+  CHECK_THROWS_WITH(read_case_file(mini, {"wear.law=per_triangle", "wear.alpha_m3_per_W=1e-12"}),
+                    Catch::Contains("wear.law = per_triangle"));
   CHECK_THROWS_WITH(read_case_file(mini, {"wear.law=per_volume"}), Catch::Contains("wear.law"));
   CHECK_THROWS_WITH(read_case_file(mini, {"wear.calibration=median"}), Catch::Contains("wear.calibration"));
   CHECK_THROWS_WITH(read_case_file(mini, {"wear.smoothing_length_m=-1"}), Catch::Contains("wear.smoothing_length_m"));
