@@ -116,9 +116,11 @@ PLANS = {
     "mini-sq": {
         "case": "cases/mini-sq.ini",
         # As the benchmark's mini-sq start (bench/bench.sh; may be copied in as base-edge500um.h5).
-        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12"],
+        # At t_c/20, the case's time step when the study was made (it has t_c/10 since).
+        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12",
+                      "time.steps_per_collision=20"],
         "ref_edge_m": 0.0005,
-        "reference": {"time.window_revolutions": "0.1"},
+        "reference": {"time.window_revolutions": "0.1", "time.steps_per_collision": "20"},
         "seeds": [1],
         "runs": [
             # The cases' tolerance before 2026-12-18 (the reference now has 1e-12).
@@ -131,16 +133,21 @@ PLANS = {
                                             "time.proxy_settle_s=0", "time.warmup_revolutions=0.12"]),
         ],
     },
-    # The half bowl with super-quadrics against the full bowl, from the mini-sq plan's start
-    # (the same base_init, so base-edge500um.h5 may be shared with it), 0.1-revolution windows.
+    # The half bowl and the time step with super-quadrics against the full bowl at the case's
+    # t_c/20, from the mini-sq plan's start (the same base_init, so base-edge500um.h5 may be
+    # shared with it), 0.1-revolution windows, two seeds for the floor.
     "mini-sq-half": {
         "case": "cases/mini-sq.ini",
-        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12"],
+        # At t_c/20, the case's time step when the study was made (it has t_c/10 since).
+        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12",
+                      "time.steps_per_collision=20"],
         "ref_edge_m": 0.0005,
-        "reference": {"time.window_revolutions": "0.1"},
-        "seeds": [1],
+        "reference": {"time.window_revolutions": "0.1", "time.steps_per_collision": "20"},
+        "seeds": [1, 2],
         "runs": [
             ("half bowl", "half", {"bowl.symmetry": "half"}, None),
+            ("dt", "t_c/10", {"time.steps_per_collision": "10"}, None),
+            ("half bowl, dt", "half, t_c/10", {"bowl.symmetry": "half", "time.steps_per_collision": "10"}, None),
         ],
     },
     # A smoke test of the tool itself (the `study` CTest entry): seconds, not evidence.

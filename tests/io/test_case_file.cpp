@@ -136,8 +136,9 @@ void check_common(const Case& c) {
   CHECK(c.contact.wall_restitution == 0.9);
   CHECK(c.contact.wall_friction == 0.4);
   CHECK(c.contact.tangential_damping == 1.0);
-  // Super-quadric cases t_c/20; the sphere case mini t_c/10 (docs/speed-accuracy.md).
-  CHECK(c.time.steps_per_collision == (c.particles.shape == "sphere" ? 10.0 : 20.0));
+  // t_c/10 where the study vouches for it (mini, and mini-sq with super-quadrics), else t_c/20
+  // (docs/speed-accuracy.md).
+  CHECK(c.time.steps_per_collision == (c.name == "mini" || c.name == "mini-sq" ? 10.0 : 20.0));
   CHECK(c.time.dt_s == 0.0);
   CHECK(c.time.window_revolutions == 2.0);
   CHECK(c.time.warmup_revolutions == 0.5);
@@ -216,9 +217,7 @@ TEST_CASE("shipped case files parse to the paper's values", "[case]") {
     m.name = c.name;
     m.source = c.source;
     m.particles.shape = c.particles.shape;
-    // ... and the time step the study could not yet vouch for with super-quadrics.
-    CHECK(c.time.steps_per_collision == 20.0);
-    m.time.steps_per_collision = c.time.steps_per_collision;
+    // Nothing else differs: the same time step, wear settings and sizes.
     CHECK(wearstep::case_to_ini(m) == wearstep::case_to_ini(c));
   }
 }
