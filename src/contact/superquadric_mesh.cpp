@@ -119,6 +119,7 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
     throw Error("super-quadric mesh contact: the mesh adjacency was built for another mesh");
   const double r_bound = superquadric_bounding_radius_m(A);
   const Mat3 R = q.normalized().toRotationMatrix();
+  TriangleShortcuts shortcuts{superquadric_support_bound(A)};
   const int n_tri = candidates ? n_candidates : static_cast<int>(F.rows());
   int n_out = 0;
   for (int ci = 0; ci < n_tri; ++ci) {
@@ -138,7 +139,7 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
       mask.vertex[k] = (flat & (1 << (3 + k))) == 0;
     }
     TriangleFeature feature;
-    const ShapeContact sc = triangle_contact(A, x, R, r_bound, a, b, c, o, mask, feature);
+    const ShapeContact sc = triangle_contact(A, x, R, r_bound, a, b, c, o, mask, feature, &shortcuts);
     if (counters) count_contact(*counters, sc);
     if (!sc.touching) continue;
     // Genuine: the feature is extreme along n for the mesh around it too.

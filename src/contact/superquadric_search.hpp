@@ -155,9 +155,31 @@ struct FeatureMask {
   bool vertex[3] = {true, true, true};  // a, b, c
 };
 
+// Cheap certified rejections for the triangles of one particle (the mesh search passes them;
+// a single triangle's search runs without). Each rejects only where the full search reports the
+// triangle apart too, so a mesh search with them finds the same contacts and counts the same
+// searches; only the values of an apart answer (overlap, normal) differ: the answer is then the
+// default ShapeContact.
+//  - the face: the particle in front of the plane by the support's upper bound
+//    (shape/superquadric.hpp), or by the last exact support query in a nearby direction u
+//    (|h(u') - h(u)| <= r |u' - u|, r the bounding radius: the triangles around a particle
+//    mostly share their normal);
+//  - an edge the search visits: f < 0, by the bound or by one exact query at the scan point the
+//    bound ranks first, at one of the directions its scan tries (its search then finds f <= 0
+//    there and returns apart; the margin, far above rounding, covers Newton's acceptance of
+//    steps that rise by rounding);
+//  - a vertex: outside the particle's box or its bounding ellipsoid (its depth is then not
+//    searched, as for any vertex outside).
+struct TriangleShortcuts {
+  SupportBound bound;
+  bool face_cached = false;  // the last face query: direction (particle frame of the call) and value
+  Vec3 face_u = Vec3::Zero();
+  double face_h = 0.0;
+};
+
 // R: the particle's rotation matrix (of q normalised); r_bound: its bounding radius.
 ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound, const Vec3& a_m,
                               const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& o, const FeatureMask& mask,
-                              TriangleFeature& feature);
+                              TriangleFeature& feature, TriangleShortcuts* shortcuts = nullptr);
 
 }  // namespace wearstep::sq_detail

@@ -13,10 +13,30 @@ namespace wearstep {
 
 namespace sq_detail {
 
+namespace {
+
+constexpr int edge_scan_points = 8;  // intervals of the edge search's first scan over [0, pi]
+
+// The segment p0 p1 (relative to the particle centre) comes within r_bound of the centre.
+bool edge_in_reach(const Vec3& p0, const Vec3& p1, double r_bound) {
+  const Vec3 e = p1 - p0;
+  const double t0 = std::clamp(-p0.dot(e) / e.squaredNorm(), 0.0, 1.0);
+  return !((p0 + t0 * e).norm() > r_bound);
+}
+
+// The unit direction in the triangle's plane across edge p0 p1, away from the opposite vertex.
+Vec3 edge_outward(const Vec3& p0, const Vec3& p1, const Vec3& opp, const Vec3& N) {
+  Vec3 u = (p1 - p0).cross(N).normalized();
+  if (u.dot(opp - p0) > 0.0) u = -u;
+  return u;
+}
+
+}  // namespace
+
 // R: the particle's rotation matrix (of q normalised); r_bound: its bounding radius.
 ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound, const Vec3& a_m,
                               const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& o, const FeatureMask& mask,
-                              TriangleFeature& feature) {
+                              TriangleFeature& feature, TriangleShortcuts* shortcuts) {
   ShapeContact best;
   feature = TriangleFeature::face;
   const Body bA{&A, Vec3::Zero(), R};
@@ -27,9 +47,24 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
   N /= n2;
   const double L = min_half_extent(A);
 
+  // Face: the particle wholly in front of the plane by a bound (then also by the support).
+  if (shortcuts) {
+    const double margin = 1e-12 * r_bound;  // (rounding of the bounds and of the support)
+    if (superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-N)) + N.dot(v[0]) <= -margin)
+      return best;
+    if (shortcuts->face_cached &&
+        shortcuts->face_h + (shortcuts->face_u + N).norm() * r_bound * (1.0 + 1e-12) + N.dot(v[0]) <= -margin)
+      return best;
+  }
   // Face: deepest point in -N, inside test on its projection.
   Vec3 pA;
-  const double f_face = body_support(bA, -N, pA) + N.dot(v[0]);
+  const double h_face = body_support(bA, -N, pA);
+  const double f_face = h_face + N.dot(v[0]);
+  if (shortcuts) {
+    shortcuts->face_cached = true;
+    shortcuts->face_u = -N;
+    shortcuts->face_h = h_face;
+  }
   if (!(f_face > 0.0)) return best;  // the particle lies wholly in front of the plane
   {
     bool inside = true;
@@ -48,6 +83,30 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     }
   }
 
+  // Edges the search below visits, apart at a direction of their scan (TriangleShortcuts).
+  if (shortcuts) {
+    const double margin = 1e-9 * r_bound;
+    for (int k = 0; k < 3; ++k) {
+      if (!mask.edge[k] || !edge_in_reach(v[k], v[(k + 1) % 3], r_bound)) continue;
+      const Vec3& p0 = v[k];
+      const Vec3 u = edge_outward(p0, v[(k + 1) % 3], v[(k + 2) % 3], N);
+      double f_first = std::numeric_limits<double>::infinity();
+      Vec3 n_first = N;
+      for (int j = 1; j < edge_scan_points; ++j) {
+        const double th = j * (pi / edge_scan_points);
+        const Vec3 n = std::cos(th) * N + std::sin(th) * u;
+        const double f_bound = superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-n)) + n.dot(p0);
+        if (f_bound < -margin) return best;
+        if (f_bound < f_first) {
+          f_first = f_bound;
+          n_first = n;
+        }
+      }
+      Vec3 p;
+      if (body_support(bA, -n_first, p) + n_first.dot(p0) < -margin) return best;
+    }
+  }
+
   double f_best = std::numeric_limits<double>::infinity();
   Vec3 n_best = N, p_best = Vec3::Zero();
   // Edges: normals n(theta) = cos theta N + sin theta u across the edge, theta in [0, pi].
@@ -58,10 +117,8 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     const Vec3& opp = v[(k + 2) % 3];
     const Vec3 e = p1 - p0;
     const double e2 = e.squaredNorm();
-    const double t0 = std::clamp(-p0.dot(e) / e2, 0.0, 1.0);
-    if ((p0 + t0 * e).norm() > r_bound) continue;  // the segment misses the bounding sphere
-    Vec3 u = e.cross(N).normalized();
-    if (u.dot(opp - p0) > 0.0) u = -u;
+    if (!edge_in_reach(p0, p1, r_bound)) continue;  // the segment misses the bounding sphere
+    const Vec3 u = edge_outward(p0, p1, opp, N);
     auto f_edge = [&](double th) {
       const Vec3 n = std::cos(th) * N + std::sin(th) * u;
       Vec3 p;
@@ -84,7 +141,8 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     };
     double fe;
     bool refined = false;
-    const double th = scan_newton_minimise(f_edge, f_edge3, 0.0, pi, 8, 1e-10, 1e-15 * r_bound, fe, &refined);
+    const double th =
+        scan_newton_minimise(f_edge, f_edge3, 0.0, pi, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined);
     if (!(fe > 0.0)) {
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
       best.overlap_m = fe;
@@ -109,6 +167,12 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
   for (int k = 0; k < 3; ++k) {
     if (!mask.vertex[k]) continue;
     const Vec3 vl = R.transpose() * v[k];
+    if (shortcuts) {
+      const Vec3 t(vl.x() / A.a_m, vl.y() / A.b_m, vl.z() / A.c_m);
+      if (t.cwiseAbs().maxCoeff() > 1.0 + 1e-9) continue;  // outside the box
+      const double ke = shortcuts->bound.ellipsoid;
+      if (t.squaredNorm() > ke * ke * (1.0 + 1e-9)) continue;  // outside the bounding ellipsoid
+    }
     if (superquadric_inside_outside(A, vl) >= 1.0) continue;
     const Body bP{nullptr, v[k], Mat3::Identity()};
     const double vn = v[k].norm();

@@ -29,15 +29,20 @@ ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x, co
 }
 
 bool superquadric_cylinder_may_touch(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound,
-                                     double cylinder_radius_m) {
+                                     double cylinder_radius_m, const SupportBound* bound) {
   const double rho2 = x.x() * x.x() + x.y() * x.y();
   if (!(rho2 > 0.0)) return true;
   const double rho = std::sqrt(rho2);
   const Vec3 u(x.x() / rho, x.y() / rho, 0.0);
   // |p_xy|^2 = rho^2 + 2 rho (u . s) + |s_xy|^2 for the point p = x + s; u . s <= h_u, |s| <= r.
-  const double h_u = superquadric_support(A, R.transpose() * u);
-  const double reach2 = rho2 + 2.0 * rho * h_u + r_bound * r_bound;
-  return !(reach2 * (1.0 + 1e-12) < cylinder_radius_m * cylinder_radius_m);  // (a margin for rounding)
+  // (The reach grows with h_u, so a bound that rules the wall out rules it out for h_u too.)
+  const Vec3 d = R.transpose() * u;
+  auto reaches = [&](double h_u) {
+    const double reach2 = rho2 + 2.0 * rho * h_u + r_bound * r_bound;
+    return !(reach2 * (1.0 + 1e-12) < cylinder_radius_m * cylinder_radius_m);  // (a margin for rounding)
+  };
+  if (bound && !reaches(superquadric_support_upper_bound(A, *bound, d))) return false;
+  return reaches(superquadric_support(A, d));
 }
 
 ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Vec3& x, const Quat& q,

@@ -184,6 +184,11 @@ Vec3 superquadric_normal(const SuperQuadric& s, const Vec3& p) {
   return n > 0.0 ? Vec3(g / n) : Vec3::Zero();
 }
 
+SupportBound superquadric_support_bound(const SuperQuadric& s) {
+  const double k = std::pow(3.0, -1.0 / s.m);  // 3^(-1/m)
+  return SupportBound{std::sqrt(3.0) * k * (1.0 + 1e-15), 3.0 * k * (1.0 + 1e-15)};
+}
+
 double superquadric_support(const SuperQuadric& s, const Vec3& d) { return support_core(s, d).h; }
 
 double superquadric_support_point(const SuperQuadric& s, const Vec3& d, Vec3& point) {

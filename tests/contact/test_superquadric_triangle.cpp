@@ -9,6 +9,8 @@
 #include <catch2/catch.hpp>
 
 #include "superquadric_fixtures.hpp"
+// The mesh search's shortcuts are private to src/contact/ (white-box test).
+#include "../../src/contact/superquadric_search.hpp"
 #include "wearstep/contact/blade_grid.hpp"
 #include "wearstep/geometry/blade_mesh.hpp"
 
@@ -332,3 +334,64 @@ TEST_CASE("mesh contacts of blocky particles are one per flat face or edge or co
   }
 }
 
+
+TEST_CASE("triangle shortcuts never reject a triangle the full search finds touching", "[superquadric]") {
+  // The mesh search's cheap rejections (sq_detail::TriangleShortcuts: the support bound on the
+  // face and at the edge scan's directions, one exact query at the best of them, the last face
+  // query moved to a nearby normal, the box and ellipsoid around a vertex) against the triangle
+  // search without them, on fans of nearly coplanar triangles around random particles (sharing
+  // one set of shortcuts, as the triangles of one particle do): the same answer wherever the full
+  // search finds a contact, and apart wherever it does not. As a negative control, shortcuts
+  // with the bound's factors halved (no longer a bound) must reject some touching triangles.
+  std::mt19937_64 rng(97);
+  int touching = 0, rejected = 0, wrongly_rejected = 0;
+  for (int trial = 0; trial < 1500; ++trial) {
+    const SuperQuadric s{uniform(rng, 0.5, 0.8), uniform(rng, 0.3, 0.8), uniform(rng, 0.3, 0.8),
+                         trial % 5 == 0 ? 2.0 : uniform(rng, 2.5, 6)};
+    const double r_bound = superquadric_bounding_radius_m(s);
+    const Mat3 Rm = random_quat(rng).normalized().toRotationMatrix();
+    const Vec3 x(uniform(rng, -1.0, 1.0), uniform(rng, -1.0, 1.0), uniform(rng, -0.3, 0.9));
+    sq_detail::TriangleShortcuts shortcuts{superquadric_support_bound(s)};
+    sq_detail::TriangleShortcuts broken{SupportBound{0.5 * superquadric_support_bound(s).ellipsoid,
+                                                     0.5 * superquadric_support_bound(s).octahedron}};
+    for (int t = 0; t < 6; ++t) {
+      // Triangles of about the particle's size in and near the plane z = 0.
+      Vec3 v[3];
+      const Vec3 c(uniform(rng, -1.0, 1.0), uniform(rng, -1.0, 1.0), 0.0);
+      for (int i = 0; i < 3; ++i) {
+        const double phi = 2.0 * pi * i / 3.0 + uniform(rng, -0.4, 0.4);
+        v[i] = c + uniform(rng, 0.3, 0.9) * Vec3(std::cos(phi), std::sin(phi), uniform(rng, -0.05, 0.05) * (t % 2));
+      }
+      sq_detail::FeatureMask mask;
+      for (int k = 0; k < 3; ++k) {
+        mask.edge[k] = (rng() & 3) != 0;
+        mask.vertex[k] = (rng() & 3) != 0;
+      }
+      TriangleFeature f0, f1, f2;
+      const ShapeContact c0 = sq_detail::triangle_contact(s, x, Rm, r_bound, v[0], v[1], v[2], {}, mask, f0);
+      const ShapeContact c1 =
+          sq_detail::triangle_contact(s, x, Rm, r_bound, v[0], v[1], v[2], {}, mask, f1, &shortcuts);
+      const ShapeContact c2 = sq_detail::triangle_contact(s, x, Rm, r_bound, v[0], v[1], v[2], {}, mask, f2, &broken);
+      INFO("trial " << trial << " triangle " << t << " overlap " << c0.overlap_m);
+      REQUIRE(c1.touching == c0.touching);
+      REQUIRE(c1.iterations == c0.iterations);
+      REQUIRE(c1.used_fallback == c0.used_fallback);
+      REQUIRE(c1.residual == c0.residual);
+      if (c0.touching) {
+        ++touching;
+        CHECK(c1.overlap_m == c0.overlap_m);
+        CHECK(c1.normal == c0.normal);
+        CHECK(c1.point_m == c0.point_m);
+        CHECK(f1 == f0);
+        if (!c2.touching) ++wrongly_rejected;
+      } else if (c1.overlap_m == 0.0 && c0.overlap_m != 0.0) {
+        ++rejected;
+      }
+    }
+  }
+  WARN(touching << " touching, " << rejected << " apart ones rejected by the shortcuts, " << wrongly_rejected
+                << " touching ones rejected by halved bounds");
+  CHECK(touching > 300);
+  CHECK(rejected > 200);
+  CHECK(wrongly_rejected > 10);
+}

@@ -117,6 +117,9 @@ TEST_CASE("cylinder bound: never rules out a particle that touches the wall, rul
     const Vec3 x = (R - h + uniform(rng, -0.3, 0.05)) * u + Vec3(0, 0, 1);
     const ShapeContact c = superquadric_cylinder_inner_contact(s, x, q, R);
     const bool may = superquadric_cylinder_may_touch(s, x, Rm, r_bound, R);
+    // The support bound decides first where it can, with the same answer.
+    const SupportBound k = superquadric_support_bound(s);
+    REQUIRE(superquadric_cylinder_may_touch(s, x, Rm, r_bound, R, &k) == may);
     touching += c.touching ? 1 : 0;
     if (!may) {
       ++ruled_out;

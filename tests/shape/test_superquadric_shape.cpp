@@ -203,3 +203,32 @@ TEST_CASE("the two-body support query gives each body's single query bit for bit
   CHECK(worst_h < 1e-14);
   CHECK(worst_surface < 1e-12);
 }
+
+TEST_CASE("support upper bound: never below the support, exact along the axes and the diagonals", "[superquadric]") {
+  // The bound's three bodies (box, ellipsoid, octahedron) hold the shape: over random shapes and
+  // directions it is never below the support function, and it is no looser than the worst of
+  // them allows (the box's 3^(1/m) on a diagonal); along a body axis and a diagonal it is the
+  // support to rounding (box and ellipsoid are tangent to the shape there).
+  std::mt19937_64 rng(211);
+  double worst_ratio = 1.0, least_ratio = 10.0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const SuperQuadric s{uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0),
+                         trial % 7 == 0 ? 2.0 : uniform(rng, 2.0, 12.0)};
+    const SupportBound k = superquadric_support_bound(s);
+    const Vec3 d = uniform(rng, 0.1, 10.0) * random_unit(rng);
+    const double h = superquadric_support(s, d), U = superquadric_support_upper_bound(s, k, d);
+    INFO("trial " << trial << " m " << s.m << " h " << h << " U " << U);
+    REQUIRE(U >= h);
+    worst_ratio = std::max(worst_ratio, U / h);
+    least_ratio = std::min(least_ratio, U / h);
+    for (int i = 0; i < 3; ++i) {
+      const double ha = superquadric_support(s, Vec3::Unit(i));
+      CHECK(superquadric_support_upper_bound(s, k, Vec3::Unit(i)) <= ha * (1.0 + 1e-11));
+    }
+    const Vec3 diag(1.0 / s.a_m, 1.0 / s.b_m, 1.0 / s.c_m);  // w = (1, 1, 1)
+    CHECK(superquadric_support_upper_bound(s, k, diag) <= superquadric_support(s, diag) * (1.0 + 1e-11));
+  }
+  WARN("support bound over support: " << least_ratio << " to " << worst_ratio);
+  CHECK(worst_ratio < 1.5);         // a bound worth testing with
+  CHECK(least_ratio < 1.0 + 1e-3);  // and random directions come near the tight ones
+}

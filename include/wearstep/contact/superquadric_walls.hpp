@@ -30,8 +30,12 @@ ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Ve
 // superquadric_cylinder_inner_contact would find no contact), from one support evaluation: with
 // rho the centre's distance from the axis, u its radial direction, h_u the particle's support
 // along u and r its bounding radius, every point of the particle lies within
-// sqrt(rho^2 + 2 rho h_u + r^2) of the axis. R_body: the particle's rotation matrix.
+// sqrt(rho^2 + 2 rho h_u + r^2) of the axis. R_body: the particle's rotation matrix. With the
+// shape's support bound factors (bound, may be nullptr) the test is first made with the upper
+// bound of h_u (shape/superquadric.hpp), which decides most particles without a support
+// evaluation; the answer is the same.
 bool superquadric_cylinder_may_touch(const SuperQuadric& A, const Vec3& x_m, const Eigen::Matrix3d& R_body,
-                                     double bounding_radius_m, double cylinder_radius_m);
+                                     double bounding_radius_m, double cylinder_radius_m,
+                                     const SupportBound* bound = nullptr);
 
 }  // namespace wearstep

@@ -9,6 +9,9 @@
 // Size measure for the particle size distribution: the equivalent-volume diameter
 // d_eq = (6 V / pi)^(1/3), the diameter of the sphere with the same volume. It is 2a for a sphere
 // and does not depend on how blocky the particle is, so mass scales as d_eq^3 for every shape.
+#include <algorithm>
+#include <cmath>
+
 #include "wearstep/core/types.hpp"
 
 namespace wearstep {
@@ -61,6 +64,28 @@ Vec3 superquadric_normal(const SuperQuadric& s, const Vec3& p_local_m);
 // Support function h(d) = max over the shape of d . x, body frame, d need not be unit.
 // Closed form h(d) = ||w||_q with w = (a d_x, b d_y, c d_z) and q = m/(m-1).
 double superquadric_support(const SuperQuadric& s, const Vec3& d_local);
+
+// An upper bound of the support function for cheap certified rejections: h(d) <= U(d) =
+// min(||w||_1, k_e ||w||_2, k_o ||w||_inf) with w = (a d_x, b d_y, c d_z). With t_i = |x_i| / a_i on
+// the surface (sum t_i^m = 1), the power means give sum t_i <= 3^(1 - 1/m) and
+// sum t_i^2 <= 3^(1 - 2/m), so the shape lies inside its box, inside the ellipsoid with
+// half-extents 3^(1/2 - 1/m) (a, b, c) and inside the octahedron sum |x_i| / a_i <= 3^(1 - 1/m);
+// U is the least of their support functions. Exact along the body axes (box) and the diagonals
+// (ellipsoid and octahedron); no powers, so it costs a few products against the support's six
+// libm calls. The factors depend on m alone: compute them once per shape.
+struct SupportBound {
+  double ellipsoid = 1.0;   // k_e = 3^(1/2 - 1/m)
+  double octahedron = 1.0;  // k_o = 3^(1 - 1/m)
+};
+SupportBound superquadric_support_bound(const SuperQuadric& s);
+inline double superquadric_support_upper_bound(const SuperQuadric& s, const SupportBound& k, const Vec3& d_local) {
+  const Vec3 w = Vec3(s.a_m * d_local.x(), s.b_m * d_local.y(), s.c_m * d_local.z()).cwiseAbs();
+  const double l1 = w.x() + w.y() + w.z();
+  const double l2 = k.ellipsoid * std::sqrt(w.squaredNorm());
+  const double linf = k.octahedron * std::max(w.x(), std::max(w.y(), w.z()));
+  // (The factor covers the rounding of U and of the support function itself.)
+  return std::min(l1, std::min(l2, linf)) * (1.0 + 1e-12);
+}
 
 // Support point: the surface point where d . x is largest (x_i = a_i sgn(w_i) (|w_i| / h)^(q-1)).
 // Returns h(d); writes the point. d = 0 gives h = 0 and the centre.
