@@ -77,16 +77,17 @@ double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, dou
 // helps or 12 steps have not converged (then *refined is false; when it is true, g3's last
 // call was at the point returned, so callers may keep what it computed there). Newton is used
 // rather than Brent alone because the minimum is flat to rounding long before tol, so Brent's
-// last steps would be slow golden-section ones.
+// last steps would be slow golden-section ones. g_scan (may be nullptr): the scan's n+1 values
+// g(lo + k (hi - lo) / n), already computed by the caller.
 template <class G, class G3>
 double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double tol, double g_round, double& g_min,
-                            bool* refined = nullptr) {
+                            bool* refined = nullptr, const double* g_scan = nullptr) {
   if (refined) *refined = false;
   int best = 0;
   double gb = std::numeric_limits<double>::infinity();
   const double step = (hi - lo) / n;
   for (int k = 0; k <= n; ++k) {
-    const double gk = g(lo + k * step);
+    const double gk = g_scan ? g_scan[k] : g(lo + k * step);
     if (gk < gb) {
       gb = gk;
       best = k;

@@ -31,6 +31,32 @@ Vec3 edge_outward(const Vec3& p0, const Vec3& p1, const Vec3& opp, const Vec3& N
   return u;
 }
 
+// The edge function f(theta) = n . p0 - h(-n), n = cos theta N + sin theta u: the triangle's
+// support along n (its edge p0 p1) against the particle's.
+inline double edge_f(const Body& bA, const Vec3& N, const Vec3& u, const Vec3& p0, double th) {
+  const Vec3 n = std::cos(th) * N + std::sin(th) * u;
+  Vec3 p;
+  return body_support(bA, -n, p) + n.dot(p0);
+}
+
+// The scan's angles over [0, pi], as scan_newton_minimise computes them, and their cosines and
+// sines (for the bounds).
+inline double edge_scan_angle(int j) { return 0.0 + j * ((pi - 0.0) / edge_scan_points); }
+struct ScanDirections {
+  double cos[edge_scan_points + 1], sin[edge_scan_points + 1];
+};
+const ScanDirections& scan_directions() {
+  static const ScanDirections sd = [] {
+    ScanDirections d;
+    for (int j = 0; j <= edge_scan_points; ++j) {
+      d.cos[j] = std::cos(edge_scan_angle(j));
+      d.sin[j] = std::sin(edge_scan_angle(j));
+    }
+    return d;
+  }();
+  return sd;
+}
+
 }  // namespace
 
 // R: the particle's rotation matrix (of q normalised); r_bound: its bounding radius.
@@ -83,27 +109,39 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     }
   }
 
-  // Edges the search below visits, apart at a direction of their scan (TriangleShortcuts).
+  // Edges the search below visits, apart at a direction of their scan (TriangleShortcuts): first
+  // the bound at the scan's inner directions of every such edge, then exact values at the scan's
+  // directions, the ones the bound ranks first first. Those values are the scan's own (same
+  // directions, same arithmetic), so a search that is still needed starts from them.
+  double scan[3][edge_scan_points + 1];
+  bool scanned[3] = {false, false, false};
   if (shortcuts) {
     const double margin = 1e-9 * r_bound;
+    const ScanDirections& sd = scan_directions();
+    double f_bound[3][edge_scan_points + 1];
+    Vec3 u[3];
+    bool eligible[3] = {false, false, false};
     for (int k = 0; k < 3; ++k) {
       if (!mask.edge[k] || !edge_in_reach(v[k], v[(k + 1) % 3], r_bound)) continue;
-      const Vec3& p0 = v[k];
-      const Vec3 u = edge_outward(p0, v[(k + 1) % 3], v[(k + 2) % 3], N);
-      double f_first = std::numeric_limits<double>::infinity();
-      Vec3 n_first = N;
-      for (int j = 1; j < edge_scan_points; ++j) {
-        const double th = j * (pi / edge_scan_points);
-        const Vec3 n = std::cos(th) * N + std::sin(th) * u;
-        const double f_bound = superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-n)) + n.dot(p0);
-        if (f_bound < -margin) return best;
-        if (f_bound < f_first) {
-          f_first = f_bound;
-          n_first = n;
-        }
+      eligible[k] = true;
+      u[k] = edge_outward(v[k], v[(k + 1) % 3], v[(k + 2) % 3], N);
+      for (int j = 1; j <= edge_scan_points; ++j) {
+        const Vec3 n = sd.cos[j] * N + sd.sin[j] * u[k];
+        f_bound[k][j] = superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-n)) + n.dot(v[k]);
+        if (f_bound[k][j] < -margin) return best;
       }
-      Vec3 p;
-      if (body_support(bA, -n_first, p) + n_first.dot(p0) < -margin) return best;
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!eligible[k]) continue;
+      int order[edge_scan_points];
+      for (int j = 1; j <= edge_scan_points; ++j) order[j - 1] = j;
+      std::sort(order, order + edge_scan_points, [&](int i, int j) { return f_bound[k][i] < f_bound[k][j]; });
+      for (const int j : order) {
+        scan[k][j] = edge_f(bA, N, u[k], v[k], edge_scan_angle(j));
+        if (scan[k][j] < -margin) return best;
+      }
+      scan[k][0] = h_face + N.dot(v[k]);  // (theta = 0: the face query's direction, exactly)
+      scanned[k] = true;
     }
   }
 
@@ -119,11 +157,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     const double e2 = e.squaredNorm();
     if (!edge_in_reach(p0, p1, r_bound)) continue;  // the segment misses the bounding sphere
     const Vec3 u = edge_outward(p0, p1, opp, N);
-    auto f_edge = [&](double th) {
-      const Vec3 n = std::cos(th) * N + std::sin(th) * u;
-      Vec3 p;
-      return body_support(bA, -n, p) + n.dot(p0);
-    };
+    auto f_edge = [&](double th) { return edge_f(bA, N, u, p0, th); };
     // With s the support point in -n (relative to the centre): f = n . (p0 - s),
     // f' = n' . (p0 - s), f'' = n'^T R H R^T n' - f (n'' = -n; H the support Hessian).
     Vec3 s_last;  // the support point (from the centre) of f_edge3's last evaluation
@@ -142,7 +176,8 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     double fe;
     bool refined = false;
     const double th =
-        scan_newton_minimise(f_edge, f_edge3, 0.0, pi, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined);
+        scan_newton_minimise(f_edge, f_edge3, 0.0, pi, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined,
+                             scanned[k] ? scan[k] : nullptr);
     if (!(fe > 0.0)) {
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
       best.overlap_m = fe;
