@@ -13,10 +13,56 @@ namespace wearstep {
 
 namespace sq_detail {
 
+namespace {
+
+constexpr int edge_scan_points = 8;  // intervals of the edge search's first scan over [0, pi]
+
+// The segment p0 p1 (relative to the particle centre) comes within r_bound of the centre.
+bool edge_in_reach(const Vec3& p0, const Vec3& p1, double r_bound) {
+  const Vec3 e = p1 - p0;
+  const double t0 = std::clamp(-p0.dot(e) / e.squaredNorm(), 0.0, 1.0);
+  return !((p0 + t0 * e).norm() > r_bound);
+}
+
+// The unit direction in the triangle's plane across edge p0 p1, away from the opposite vertex.
+Vec3 edge_outward(const Vec3& p0, const Vec3& p1, const Vec3& opp, const Vec3& N) {
+  Vec3 u = (p1 - p0).cross(N).normalized();
+  if (u.dot(opp - p0) > 0.0) u = -u;
+  return u;
+}
+
+// The edge function f(theta) = n . p0 - h(-n), n = cos theta N + sin theta u: the triangle's
+// support along n (its edge p0 p1) against the particle's.
+inline double edge_f(const Body& bA, const Vec3& N, const Vec3& u, const Vec3& p0, double th) {
+  const Vec3 n = std::cos(th) * N + std::sin(th) * u;
+  Vec3 p;
+  return body_support(bA, -n, p) + n.dot(p0);
+}
+
+// The scan's angles over [0, pi], as scan_newton_minimise computes them, and their cosines and
+// sines (for the bounds).
+inline double edge_scan_angle(int j) { return 0.0 + j * ((pi - 0.0) / edge_scan_points); }
+struct ScanDirections {
+  double cos[edge_scan_points + 1], sin[edge_scan_points + 1];
+};
+const ScanDirections& scan_directions() {
+  static const ScanDirections sd = [] {
+    ScanDirections d;
+    for (int j = 0; j <= edge_scan_points; ++j) {
+      d.cos[j] = std::cos(edge_scan_angle(j));
+      d.sin[j] = std::sin(edge_scan_angle(j));
+    }
+    return d;
+  }();
+  return sd;
+}
+
+}  // namespace
+
 // R: the particle's rotation matrix (of q normalised); r_bound: its bounding radius.
 ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound, const Vec3& a_m,
                               const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& o, const FeatureMask& mask,
-                              TriangleFeature& feature) {
+                              TriangleFeature& feature, TriangleShortcuts* shortcuts) {
   ShapeContact best;
   feature = TriangleFeature::face;
   const Body bA{&A, Vec3::Zero(), R};
@@ -27,9 +73,24 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
   N /= n2;
   const double L = min_half_extent(A);
 
+  // Face: the particle wholly in front of the plane by a bound (then also by the support).
+  if (shortcuts) {
+    const double margin = 1e-12 * r_bound;  // (rounding of the bounds and of the support)
+    if (superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-N)) + N.dot(v[0]) <= -margin)
+      return best;
+    if (shortcuts->face_cached &&
+        shortcuts->face_h + (shortcuts->face_u + N).norm() * r_bound * (1.0 + 1e-12) + N.dot(v[0]) <= -margin)
+      return best;
+  }
   // Face: deepest point in -N, inside test on its projection.
   Vec3 pA;
-  const double f_face = body_support(bA, -N, pA) + N.dot(v[0]);
+  const double h_face = body_support(bA, -N, pA);
+  const double f_face = h_face + N.dot(v[0]);
+  if (shortcuts) {
+    shortcuts->face_cached = true;
+    shortcuts->face_u = -N;
+    shortcuts->face_h = h_face;
+  }
   if (!(f_face > 0.0)) return best;  // the particle lies wholly in front of the plane
   {
     bool inside = true;
@@ -48,6 +109,42 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     }
   }
 
+  // Edges the search below visits, apart at a direction of their scan (TriangleShortcuts): first
+  // the bound at the scan's inner directions of every such edge, then exact values at the scan's
+  // directions, the ones the bound ranks first first. Those values are the scan's own (same
+  // directions, same arithmetic), so a search that is still needed starts from them.
+  double scan[3][edge_scan_points + 1];
+  bool scanned[3] = {false, false, false};
+  if (shortcuts) {
+    const double margin = 1e-9 * r_bound;
+    const ScanDirections& sd = scan_directions();
+    double f_bound[3][edge_scan_points + 1];
+    Vec3 u[3];
+    bool eligible[3] = {false, false, false};
+    for (int k = 0; k < 3; ++k) {
+      if (!mask.edge[k] || !edge_in_reach(v[k], v[(k + 1) % 3], r_bound)) continue;
+      eligible[k] = true;
+      u[k] = edge_outward(v[k], v[(k + 1) % 3], v[(k + 2) % 3], N);
+      for (int j = 1; j <= edge_scan_points; ++j) {
+        const Vec3 n = sd.cos[j] * N + sd.sin[j] * u[k];
+        f_bound[k][j] = superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-n)) + n.dot(v[k]);
+        if (f_bound[k][j] < -margin) return best;
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!eligible[k]) continue;
+      int order[edge_scan_points];
+      for (int j = 1; j <= edge_scan_points; ++j) order[j - 1] = j;
+      std::sort(order, order + edge_scan_points, [&](int i, int j) { return f_bound[k][i] < f_bound[k][j]; });
+      for (const int j : order) {
+        scan[k][j] = edge_f(bA, N, u[k], v[k], edge_scan_angle(j));
+        if (scan[k][j] < -margin) return best;
+      }
+      scan[k][0] = h_face + N.dot(v[k]);  // (theta = 0: the face query's direction, exactly)
+      scanned[k] = true;
+    }
+  }
+
   double f_best = std::numeric_limits<double>::infinity();
   Vec3 n_best = N, p_best = Vec3::Zero();
   // Edges: normals n(theta) = cos theta N + sin theta u across the edge, theta in [0, pi].
@@ -58,15 +155,9 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     const Vec3& opp = v[(k + 2) % 3];
     const Vec3 e = p1 - p0;
     const double e2 = e.squaredNorm();
-    const double t0 = std::clamp(-p0.dot(e) / e2, 0.0, 1.0);
-    if ((p0 + t0 * e).norm() > r_bound) continue;  // the segment misses the bounding sphere
-    Vec3 u = e.cross(N).normalized();
-    if (u.dot(opp - p0) > 0.0) u = -u;
-    auto f_edge = [&](double th) {
-      const Vec3 n = std::cos(th) * N + std::sin(th) * u;
-      Vec3 p;
-      return body_support(bA, -n, p) + n.dot(p0);
-    };
+    if (!edge_in_reach(p0, p1, r_bound)) continue;  // the segment misses the bounding sphere
+    const Vec3 u = edge_outward(p0, p1, opp, N);
+    auto f_edge = [&](double th) { return edge_f(bA, N, u, p0, th); };
     // With s the support point in -n (relative to the centre): f = n . (p0 - s),
     // f' = n' . (p0 - s), f'' = n'^T R H R^T n' - f (n'' = -n; H the support Hessian).
     Vec3 s_last;  // the support point (from the centre) of f_edge3's last evaluation
@@ -84,7 +175,9 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     };
     double fe;
     bool refined = false;
-    const double th = scan_newton_minimise(f_edge, f_edge3, 0.0, pi, 8, 1e-10, 1e-15 * r_bound, fe, &refined);
+    const double th =
+        scan_newton_minimise(f_edge, f_edge3, 0.0, pi, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined,
+                             scanned[k] ? scan[k] : nullptr);
     if (!(fe > 0.0)) {
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
       best.overlap_m = fe;
@@ -109,6 +202,12 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
   for (int k = 0; k < 3; ++k) {
     if (!mask.vertex[k]) continue;
     const Vec3 vl = R.transpose() * v[k];
+    if (shortcuts) {
+      const Vec3 t(vl.x() / A.a_m, vl.y() / A.b_m, vl.z() / A.c_m);
+      if (t.cwiseAbs().maxCoeff() > 1.0 + 1e-9) continue;  // outside the box
+      const double ke = shortcuts->bound.ellipsoid;
+      if (t.squaredNorm() > ke * ke * (1.0 + 1e-9)) continue;  // outside the bounding ellipsoid
+    }
     if (superquadric_inside_outside(A, vl) >= 1.0) continue;
     const Body bP{nullptr, v[k], Mat3::Identity()};
     const double vn = v[k].norm();
