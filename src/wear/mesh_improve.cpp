@@ -1,5 +1,5 @@
 // Mesh improvement of a worn blade: edge flips of flat quads and relocation of face and ridge
-// vertices within the surface, where triangles have become poorly shaped.
+// vertices on the eroded surface, where triangles have become poorly shaped.
 #include "wearstep/wear/mesh_improve.hpp"
 
 #include <algorithm>
@@ -12,6 +12,7 @@
 
 #include "mesh_input.hpp"
 #include "wearstep/core/error.hpp"
+#include "wearstep/geometry/closest_point.hpp"
 #include "wearstep/geometry/mesh_adjacency.hpp"
 #include "wearstep/geometry/mesh_measures.hpp"
 #include "wearstep/wear/wear_measures.hpp"
@@ -72,22 +73,20 @@ void check_options(const MeshImproveOptions& o) {
   if (!(o.min_area_fraction >= 0.0 && o.min_area_fraction < 1.0))
     throw Error("improve_mesh: min_area_fraction must be in [0, 1)");
   if (o.max_rounds < 0) throw Error("improve_mesh: max_rounds must not be negative");
-  if (!(o.depth_tolerance_rel >= 0.0)) throw Error("improve_mesh: depth_tolerance_rel must not be negative");
 }
 
 class Improver {
  public:
   Improver(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& V0, const MeshFeatures& features,
            const MeshImproveOptions& o)
-      : X_(V), F_(F), X0_(V0), features_(features), o_(o), surface_(V0, F) {
+      : X_(V), F_(F), X0_(V0), Xin_(V), Fin_(F), X0in_(V0), around_in_(build_vertex_triangles(V.rows(), F)),
+        features_(features), o_(o), surface_(V0, F) {
     cos_flip_ = std::cos(o.max_flip_dihedral_deg * pi / 180.0);
     cos_bend_ = std::cos(o.max_relocation_bend_deg * pi / 180.0);
     groups_.parent.resize(static_cast<std::size_t>(F.rows()));
     std::iota(groups_.parent.begin(), groups_.parent.end(), 0);
     moved_.assign(static_cast<std::size_t>(V.rows()), 0);
     depth0_.assign(static_cast<std::size_t>(V.rows()), -1.0);
-    const Vec3 lo = V0.colwise().minCoeff().transpose(), hi = V0.colwise().maxCoeff().transpose();
-    depth_tol_m_ = o.depth_tolerance_rel * (hi - lo).norm();
     for (const auto& e : features.feature_edges) feature_.push_back(edge_key(e[0], e[1]));
     std::sort(feature_.begin(), feature_.end());
     build_edges();
@@ -126,10 +125,16 @@ class Improver {
   MatrixX3d X_;
   MatrixX3i F_;
   MatrixX3d X0_;
+  // The input (eroded) mesh: relocated vertices are put on its worn surface, their original
+  // positions interpolated on its original one.
+  const MatrixX3d Xin_;
+  const MatrixX3i Fin_;
+  const MatrixX3d X0in_;
+  VertexTriangles around_in_;
   const MeshFeatures& features_;
   MeshImproveOptions o_;
   OriginalSurface surface_;
-  double cos_flip_ = 1.0, cos_bend_ = 1.0, depth_tol_m_ = 0.0;
+  double cos_flip_ = 1.0, cos_bend_ = 1.0;
   std::vector<std::uint64_t> feature_;
   std::unordered_map<std::uint64_t, std::array<std::int32_t, 2>> edges_;  // never iterated: lookups only
   Groups groups_;
@@ -275,26 +280,50 @@ class Improver {
     }
     return area > 0.0 ? Vec3(sum / area) : Vec3(Vec3::Zero());
   }
+  // Mean of the ring's other vertices (the umbrella operator's target).
+  Vec3 link_mean(std::int32_t i, std::span<const std::int32_t> ring) const {
+    Vec3 sum = Vec3::Zero();
+    int n = 0;
+    for (const std::int32_t t : ring)
+      for (int k = 0; k < 3; ++k)
+        if (F_(t, k) != i) {
+          sum += x(F_(t, k));
+          ++n;
+        }
+    return n > 0 ? Vec3(sum / n) : x(i);  // each link vertex counted twice: the mean is the same
+  }
+  // Mean length of the ring's edges at vertex i: the scale of its pattern search.
+  double mean_link_edge(std::int32_t i, std::span<const std::int32_t> ring) const {
+    double sum = 0.0;
+    int n = 0;
+    for (const std::int32_t t : ring)
+      for (int k = 0; k < 3; ++k)
+        if (F_(t, k) != i) {
+          sum += (x(F_(t, k)) - x(i)).norm();
+          ++n;
+        }
+    return n > 0 ? sum / n : 0.0;
+  }
   double ring_quality(std::span<const std::int32_t> ring) const {
     double q = std::numeric_limits<double>::infinity();
     for (const std::int32_t t : ring) q = std::min(q, tri_quality(t));
     return q;
   }
 
-  // Vertex i to worn position p and original position p0, if the ring gets better and nothing
-  // turns over, shrinks below the area fraction, or changes the vertex's wear depth.
-  bool try_move(std::int32_t i, std::span<const std::int32_t> ring, const Vec3& p, const Vec3& p0) {
-    const double q_old = ring_quality(ring);
+  // The smallest quality of the ring with vertex i at worn position p and original position p0,
+  // or -1 where a ring triangle would turn over (against itself before the move or against its
+  // original triangle: erosion's rule), leave its original plane, or shrink below the area
+  // fraction. The mesh is left as it was.
+  double moved_ring_quality(std::int32_t i, std::span<const std::int32_t> ring, const Vec3& p, const Vec3& p0) {
     std::vector<Vec3> av_old, av0_old;
     for (const std::int32_t t : ring) {
       av_old.push_back(area_vector(x(F_(t, 0)), x(F_(t, 1)), x(F_(t, 2))));
       av0_old.push_back(area_vector(x0(F_(t, 0)), x0(F_(t, 1)), x0(F_(t, 2))));
     }
     const Vec3 keep = x(i), keep0 = x0(i);
-    if (depth0_[static_cast<std::size_t>(i)] < 0.0) depth0_[static_cast<std::size_t>(i)] = surface_.distance_m(keep, keep0);
     X_.row(i) = p.transpose();
     X0_.row(i) = p0.transpose();
-    bool ok = ring_quality(ring) > q_old + 1e-9;
+    bool ok = true;
     for (std::size_t k = 0; ok && k < ring.size(); ++k) {
       const std::int32_t t = ring[k];
       const Vec3 av = area_vector(x(F_(t, 0)), x(F_(t, 1)), x(F_(t, 2)));
@@ -304,14 +333,74 @@ class Improver {
       ok = av.dot(av_old[k]) > 0.0 && av.dot(av0) > 0.0 && cos_between(av0, av0_old[k]) >= 1.0 - 1e-12 &&
            av.norm() >= o_.min_area_fraction * av0.norm();
     }
-    ok = ok && std::abs(surface_.distance_m(p, p0) - surface_.distance_m(keep, keep0)) <= depth_tol_m_;
-    if (!ok) {
-      X_.row(i) = keep.transpose();
-      X0_.row(i) = keep0.transpose();
-      return false;
+    const double q = ok ? ring_quality(ring) : -1.0;
+    X_.row(i) = keep.transpose();
+    X0_.row(i) = keep0.transpose();
+    return q;
+  }
+
+  // Of the candidate positions (worn, original), the one that raises the ring's smallest quality
+  // most, if any raises it: vertex i goes there.
+  bool move_to_best(std::int32_t i, std::span<const std::int32_t> ring, const std::vector<std::pair<Vec3, Vec3>>& to) {
+    const double q_old = ring_quality(ring);
+    double best = q_old + 1e-9;
+    const std::pair<Vec3, Vec3>* pick = nullptr;
+    for (const auto& c : to) {
+      const double q = moved_ring_quality(i, ring, c.first, c.second);
+      if (q > best) {
+        best = q;
+        pick = &c;
+      }
     }
+    if (pick == nullptr) return false;
+    if (depth0_[static_cast<std::size_t>(i)] < 0.0) depth0_[static_cast<std::size_t>(i)] = surface_.distance_m(x(i), x0(i));
+    X_.row(i) = pick->first.transpose();
+    X0_.row(i) = pick->second.transpose();
     moved_[static_cast<std::size_t>(i)] = 1;
     return true;
+  }
+
+  // The point of the input worn surface nearest q among the input triangles of the vertex's
+  // original face (unit normal n0) around the vertices of its ring, and the same barycentric
+  // combination of that triangle's original positions. False if there is none.
+  bool project_on_input_face(std::span<const std::int32_t> ring, const Vec3& n0, const Vec3& q, Vec3& p, Vec3& p0) const {
+    std::vector<std::int32_t> near;
+    for (const std::int32_t t : ring)
+      for (int k = 0; k < 3; ++k) {
+        const auto v = static_cast<std::size_t>(F_(t, k));
+        near.insert(near.end(), around_in_.tri.begin() + around_in_.start[v], around_in_.tri.begin() + around_in_.start[v + 1]);
+      }
+    std::sort(near.begin(), near.end());
+    near.erase(std::unique(near.begin(), near.end()), near.end());
+    double best = std::numeric_limits<double>::infinity();
+    for (const std::int32_t t : near) {
+      const Vec3 a0 = row(X0in_, Fin_(t, 0)), b0 = row(X0in_, Fin_(t, 1)), c0 = row(X0in_, Fin_(t, 2));
+      if (!(cos_between(area_vector(a0, b0, c0), n0) >= 1.0 - 1e-12)) continue;  // another face
+      const Vec3 a = row(Xin_, Fin_(t, 0)), b = row(Xin_, Fin_(t, 1)), c = row(Xin_, Fin_(t, 2));
+      const ClosestPoint cp = closest_point_on_triangle(q, a, b, c);
+      if (!(cp.distance2 < best)) continue;
+      best = cp.distance2;
+      const Vec3 w = barycentric(cp.point, a, b, c);
+      p = w[0] * a + w[1] * b + w[2] * c;
+      p0 = w[0] * a0 + w[1] * b0 + w[2] * c0;
+    }
+    return best < std::numeric_limits<double>::infinity();
+  }
+
+  // Barycentric coordinates of a point of triangle (a, b, c), clamped to the triangle.
+  static Vec3 barycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 e0 = b - a, e1 = c - a, d = p - a;
+    const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = d.dot(e0), d21 = d.dot(e1);
+    const double den = d00 * d11 - d01 * d01;
+    Vec3 w(1.0, 0.0, 0.0);
+    if (den > 0.0) {
+      w[1] = (d11 * d20 - d01 * d21) / den;
+      w[2] = (d00 * d21 - d01 * d20) / den;
+      w[1] = std::clamp(w[1], 0.0, 1.0);
+      w[2] = std::clamp(w[2], 0.0, 1.0 - w[1]);
+      w[0] = 1.0 - w[1] - w[2];
+    }
+    return w;
   }
 
   bool relocate_face(std::int32_t i, std::span<const std::int32_t> ring) {
@@ -323,43 +412,70 @@ class Improver {
     if (!(worn.norm() > 0.0 && orig.norm() > 0.0)) return false;
     const Vec3 nw = worn.normalized(), n0 = orig.normalized();
     for (const std::int32_t t : ring) {
-      // The worn ring is flat within the bend limit; the original ring is one plane.
+      // The worn ring is a graph over its tangent plane (within the bend limit); the original
+      // ring is one plane, so original positions interpolated in it stay on the original face.
       if (!(cos_between(area_vector(x(F_(t, 0)), x(F_(t, 1)), x(F_(t, 2))), nw) >= cos_bend_)) return false;
       if (!(cos_between(area_vector(x0(F_(t, 0)), x0(F_(t, 1)), x0(F_(t, 2))), n0) >= 1.0 - 1e-12)) return false;
     }
-    // The move: normal to the original plane (keeps the distance to it) and to the worn normal
-    // (stays in the worn tangent plane): the line nw x n0, or the plane where they agree.
-    Vec3 d = ring_centroid(ring) - x(i);
-    d -= d.dot(n0) * n0;
-    const Vec3 m = nw - nw.dot(n0) * n0;
-    if (m.norm() > 1e-12) {
-      const Vec3 mh = m.normalized();
-      d -= d.dot(mh) * mh;
-      d -= d.dot(n0) * n0;
+    // Trial points in the tangent plane: toward the ring's centroid and its link's mean (the
+    // usual smoothing targets), and a compass of eight directions at three step lengths (a
+    // pattern search, for slivers that no centroid mends), each taken to the input worn surface.
+    std::vector<Vec3> trial;
+    for (const Vec3& target : {ring_centroid(ring), link_mean(i, ring)}) {
+      Vec3 d = target - x(i);
+      d -= d.dot(nw) * nw;
+      if (d.norm() > 0.0)
+        for (double s = 1.0; s >= 0.125; s *= 0.5) trial.push_back(x(i) + s * d);
     }
-    if (!(d.norm() > 0.0)) return false;
-    for (double s = 1.0; s >= 0.125; s *= 0.5)
-      if (try_move(i, ring, x(i) + s * d, x0(i) + s * d)) return true;
-    return false;
+    const Vec3 u = nw.unitOrthogonal(), v = nw.cross(u);
+    const double h = mean_link_edge(i, ring);
+    for (const double step : {0.3, 0.1, 0.03})
+      for (int k = 0; k < 8; ++k) {
+        const double angle = k * pi / 4.0;
+        trial.push_back(x(i) + step * h * (std::cos(angle) * u + std::sin(angle) * v));
+      }
+    std::vector<std::pair<Vec3, Vec3>> to;
+    for (const Vec3& q : trial) {
+      Vec3 p, p0;
+      if (project_on_input_face(ring, n0, q, p, p0)) to.emplace_back(p, p0);
+    }
+    return move_to_best(i, ring, to);
   }
 
   bool relocate_ridge(std::int32_t i, std::span<const std::int32_t> ring) {
     const auto& nb = features_.ridge_neighbours[static_cast<std::size_t>(i)];
-    const Vec3 p = x(i), p0 = x0(i);
-    // Both the worn and the original ridge are straight through i.
-    const Vec3 ua = x(nb[0]) - p, ub = x(nb[1]) - p;
-    if (!(cos_between(-ua, ub) >= cos_bend_)) return false;
-    const Vec3 va = x0(nb[0]) - p0, vb = x0(nb[1]) - p0;
+    // The original ridge is straight through i (so positions along it stay on it), and the input
+    // worn ridge bends there by no more than the bend limit.
+    const Vec3 va = x0(nb[0]) - x0(i), vb = x0(nb[1]) - x0(i);
     if (!(cos_between(-va, vb) >= 1.0 - 1e-12)) return false;
+    const Vec3 pi_in = row(Xin_, i), pa = row(Xin_, nb[0]), pb = row(Xin_, nb[1]);
+    const Vec3 p0i = row(X0in_, i), p0a = row(X0in_, nb[0]), p0b = row(X0in_, nb[1]);
+    if (!(cos_between(pi_in - pa, pb - pi_in) >= cos_bend_)) return false;
+    // Positions on the input polyline a - i - b by signed arc length s from i (negative toward a).
+    const double la = (pa - pi_in).norm(), lb = (pb - pi_in).norm();
+    if (!(la > 0.0 && lb > 0.0)) return false;
+    const auto at = [&](double s) {
+      return s < 0.0 ? std::pair<Vec3, Vec3>(pi_in + (-s / la) * (pa - pi_in), p0i + (-s / la) * (p0a - p0i))
+                     : std::pair<Vec3, Vec3>(pi_in + (s / lb) * (pb - pi_in), p0i + (s / lb) * (p0b - p0i));
+    };
+    // The current position's arc length (it is on the polyline: it never left it).
+    const Vec3 p = x(i);
+    const double s_now = (p - pi_in).dot(pb - pi_in) > 0.0 ? (p - pi_in).norm() : -(p - pi_in).norm();
+    // The ring centroid's arc length: its projection on the segment the move points along.
     const Vec3 d = ring_centroid(ring) - p;
-    const double ta = d.dot(ua) / ua.squaredNorm(), tb = d.dot(ub) / ub.squaredNorm();  // fractions of each segment
-    const bool to_b = tb >= ta;
-    const double t = std::min(to_b ? tb : ta, 0.45);
-    if (!(t > 0.0)) return false;
-    const Vec3 u = to_b ? ub : ua, v = to_b ? vb : va;
-    for (double s = 1.0; s >= 0.125; s *= 0.5)
-      if (try_move(i, ring, p + s * t * u, p0 + s * t * v)) return true;
-    return false;
+    const Vec3 ua = (pa - pi_in) / la, ub = (pb - pi_in) / lb;
+    const double s_target = d.dot(ub) >= d.dot(ua) ? s_now + d.dot(ub) : s_now - d.dot(ua);
+    // Toward the centroid, and a pattern search both ways along the ridge.
+    std::vector<double> trial;
+    for (double f = 1.0; f >= 0.125; f *= 0.5) trial.push_back(s_now + f * (s_target - s_now));
+    for (const double step : {0.3, 0.1, 0.03})
+      for (const double sign : {-1.0, 1.0}) trial.push_back(s_now + sign * step * 0.5 * (la + lb));
+    std::vector<std::pair<Vec3, Vec3>> to;
+    for (const double t : trial) {
+      const double s = std::clamp(t, -0.9 * la, 0.9 * lb);
+      if (s != s_now) to.push_back(at(s));
+    }
+    return move_to_best(i, ring, to);
   }
 };
 

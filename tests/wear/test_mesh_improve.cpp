@@ -379,3 +379,117 @@ TEST_CASE("carry_triangle_data moves a flipped triangle's wall contacts to the n
     CHECK(s.wear.last_depth_m[f] == depth_before[f]);
   }
 }
+
+namespace {
+
+// A squashed column: the worn box whose end face x = 3.9 bulges inward (by up to 0.05 at
+// mid-height, zero on its top and bottom ridges: a curved worn face) and whose front face
+// y = 1.9 is worn in near the tip, most at mid-height and at the end, so that the ridge between
+// the two (x = 3.9, y = 1.9) moves in to within 0.08 of the end face's next column of vertices
+// (y = 1): the end-face triangles between them are slivers, as on mini's worn tips.
+SliverBox squashed_column() {
+  const TriangleMesh m = unit_box();
+  SliverBox b{worn_box(m.V_m, 0.1), m.V_m, m.F, {}};
+  for (int i = 0; i < b.V.rows(); ++i) {
+    const double x0 = b.V0(i, 0), y0 = b.V0(i, 1), z0 = b.V0(i, 2);
+    if (x0 == 4.0) b.V(i, 0) -= 0.05 * (z0 - 1.0) * (4.0 - z0) / 2.25;
+    if (y0 == 2.0 && x0 >= 1.0) b.V(i, 1) -= 0.95 * std::pow((x0 - 1.0) / 3.0, 2) * std::sin(pi * (z0 - 1.0) / 3.0);
+  }
+  b.features = detect_features(m.V_m, m.F);
+  return b;
+}
+
+// Smallest distance from p to the triangles of (V, F) (brute force over all of them).
+double distance_to_mesh(const Vec3& p, const MatrixX3d& V, const MatrixX3i& F) {
+  double d2 = INFINITY;
+  for (int f = 0; f < F.rows(); ++f)
+    d2 = std::min(d2, closest_point_on_triangle(p, vertex(V, F(f, 0)), vertex(V, F(f, 1)), vertex(V, F(f, 2))).distance2);
+  return std::sqrt(d2);
+}
+
+// Smallest distance from p to the mesh's feature edges (as segments of V).
+double distance_to_feature_edges(const Vec3& p, const MatrixX3d& V, const MeshFeatures& features) {
+  double d = INFINITY;
+  for (const auto& e : features.feature_edges) {
+    const Vec3 a = vertex(V, e[0]), c = vertex(V, e[1]);
+    const double t = std::clamp((p - a).dot(c - a) / (c - a).squaredNorm(), 0.0, 1.0);
+    d = std::min(d, (a + t * (c - a) - p).norm());
+  }
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("improve_mesh mends a squashed column beside a worn-in ridge, keeping the worn surface", "[wear][improve]") {
+  const SliverBox b = squashed_column();
+  REQUIRE(validate_mesh(b.V, b.F).ok);
+  const double q_before = min_triangle_quality(b.V, b.F);
+  REQUIRE(q_before < 0.2);  // the fixture does have slivers
+  MeshImproveOptions o;      // the defaults: threshold 0.5
+  const ImprovedMesh m = improve_mesh(b.V, b.F, b.V0, b.features, o);
+  INFO("flips " << m.report.flips << ", moved " << m.report.vertices_moved << ", quality " << q_before << " -> "
+                << m.report.min_quality_after << ", volume change " << m.report.volume_change_m3);
+  CHECK(m.report.min_quality_after == min_triangle_quality(m.V_m, m.F));
+  CHECK(m.report.min_quality_after >= o.quality_threshold);
+  REQUIRE(m.report.vertices_moved > 0);
+  const MeshCheck check = validate_mesh(m.V_m, m.F);
+  INFO(check.failed_check << " " << check.detail);
+  CHECK(check.ok);
+  // The original surface is the original box, with the same features.
+  check_on_box(m.V_original_m, m.F, Vec3(-4, -2, 1), Vec3(4, 2, 4));
+  const MeshFeatures again = detect_features(m.V_original_m, m.F);
+  CHECK(again.feature_edges == b.features.feature_edges);
+  CHECK(again.kind == b.features.kind);
+  // No triangle turned over or collapsed: each worn triangle faces its original's way and keeps
+  // at least the area fraction of it.
+  const std::vector<Vec3> av = area_vectors_m2(m.V_m, m.F), av0 = area_vectors_m2(m.V_original_m, m.F);
+  for (std::size_t f = 0; f < av.size(); ++f) {
+    CHECK(av[f].dot(av0[f]) > 0.0);
+    CHECK(av[f].norm() >= o.min_area_fraction * av0[f].norm());
+  }
+  // Every vertex lies on the input worn surface (moved ones by projection, brute force over all
+  // triangles; the mesh size is 1): ridge vertices on the input ridge lines, corners where they
+  // were. The original position of a moved face vertex is the barycentric combination, in the
+  // input triangle that holds its new worn position, of that triangle's original positions.
+  const std::vector<double> d0 = vertex_wear_depth(b.V, b.V0, b.F), d1 = vertex_wear_depth(m.V_m, m.V_original_m, m.F);
+  int moved_on_bulge = 0;
+  double largest_depth_change = 0.0;
+  for (int i = 0; i < b.V.rows(); ++i) {
+    const Vec3 p = vertex(m.V_m, i), p0 = vertex(m.V_original_m, i);
+    const auto kind = b.features.kind[static_cast<std::size_t>(i)];
+    const bool moved = p != vertex(b.V, i);
+    CHECK(distance_to_mesh(p, b.V, b.F) <= exact);
+    if (kind == VertexKind::corner) {
+      CHECK(!moved);
+      CHECK(p0 == vertex(b.V0, i));
+      continue;
+    }
+    if (kind == VertexKind::ridge) CHECK(distance_to_feature_edges(p, b.V, b.features) <= exact);
+    if (!moved) continue;
+    largest_depth_change = std::max(largest_depth_change, std::abs(d1[static_cast<std::size_t>(i)] - d0[static_cast<std::size_t>(i)]));
+    // The wear depth, re-derived at the new point, is its distance to the original box.
+    CHECK(std::abs(d1[static_cast<std::size_t>(i)] - box_surface_distance(p, Vec3(-4, -2, 1), Vec3(4, 2, 4))) <= exact);
+    if (kind != VertexKind::face) continue;
+    if (p.x() > 3.0 && std::abs(p.x() - 3.9) > 1e-3) ++moved_on_bulge;
+    int holders = 0;
+    for (int f = 0; f < b.F.rows(); ++f) {
+      const Vec3 a = vertex(b.V, b.F(f, 0)), c = vertex(b.V, b.F(f, 1)), e = vertex(b.V, b.F(f, 2));
+      if (std::sqrt(closest_point_on_triangle(p, a, c, e).distance2) > exact) continue;
+      // Only the input triangles of the vertex's own original face count.
+      const Vec3 a0 = vertex(b.V0, b.F(f, 0)), c0 = vertex(b.V0, b.F(f, 1)), e0 = vertex(b.V0, b.F(f, 2));
+      if (std::abs((p0 - a0).dot(b.features.original_normal[static_cast<std::size_t>(f)])) > exact) continue;
+      ++holders;
+      Eigen::Matrix<double, 3, 2> E;  // barycentric coordinates of p in (a, c, e), least squares
+      E << c - a, e - a;
+      const Eigen::Vector2d w = E.colPivHouseholderQr().solve(p - a);
+      CHECK((a0 + w[0] * (c0 - a0) + w[1] * (e0 - a0) - p0).norm() <= exact);
+    }
+    CHECK(holders > 0);
+  }
+  CHECK(moved_on_bulge > 0);  // relocation on the curved part of the end face was needed
+  CHECK(m.report.max_depth_change_m == Approx(largest_depth_change).margin(exact));
+  // The volume: the change is the one reported, and small (the chord error of moving vertices
+  // along faces curved by 0.05 and 0.95 over 3: 0.004 of 83 here).
+  CHECK(m.report.volume_change_m3 == Approx(mesh_volume_m3(m.V_m, m.F) - mesh_volume_m3(b.V, b.F)).margin(exact));
+  CHECK(std::abs(m.report.volume_change_m3) <= 1e-4 * mesh_volume_m3(b.V, b.F));
+}

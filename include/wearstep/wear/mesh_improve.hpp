@@ -21,8 +21,10 @@ struct MeshImproveOptions {
   // surface or the volume.
   double max_flip_dihedral_deg = 5.0;
   // A relocated face vertex's worn ring must be this flat (every ring triangle's normal within
-  // this angle of the vertex normal), a ridge vertex's two ridge segments this straight.
-  double max_relocation_bend_deg = 2.0;
+  // this angle of the vertex normal: the ring is a graph over its tangent plane), a ridge
+  // vertex's two worn ridge segments this straight. The vertex stays on the worn surface however
+  // curved it is (it is projected onto it); the limit only keeps the projection well defined.
+  double max_relocation_bend_deg = 30.0;
   // No changed worn triangle may have less than this fraction of its original triangle's area
   // (erosion refuses a triangle under 1% of its original, wear/erosion.hpp).
   double min_area_fraction = 0.05;
@@ -31,9 +33,6 @@ struct MeshImproveOptions {
   bool relocate = true;
   // Rounds of (flips, then one relocation sweep); they stop early once a round changes nothing.
   int max_rounds = 8;
-  // A relocation is kept only if it changes the vertex's distance to the original surface by no
-  // more than this fraction of the bounding-box diagonal of the original mesh.
-  double depth_tolerance_rel = 1e-12;
 };
 
 struct MeshImproveReport {
@@ -44,7 +43,7 @@ struct MeshImproveReport {
   double min_quality_after = 0.0;
   double volume_change_m3 = 0.0;    // volume after - before
   // Largest |change| of a vertex's distance to the original surface (vertex_wear_depth), over
-  // the vertices moved.
+  // the vertices moved: how much the depth varies along the worn surface over the moves.
   double max_depth_change_m = 0.0;
   // Triangles whose vertices a flip exchanged, grouped: the triangles of each group together
   // cover the same piece of surface before and after (a triangle flipped twice joins the groups
@@ -68,13 +67,18 @@ struct ImprovedMesh {
 //   already, the worn quad is flat (max_flip_dihedral_deg) and no triangle turns over on the
 //   worn or the original mesh.
 // - Relocation (Gauss-Seidel, in vertex order): a vertex of a triangle below the threshold
-//   moves toward the area-weighted centroid of its ring: a face vertex in the plane normal to
-//   both its worn normal and its original face normal (so it neither leaves the worn surface
-//   to first order nor changes its distance to the original face), a ridge vertex along one of
-//   its two worn ridge segments, a corner never. Its original position moves with it: by the
-//   same vector (face vertex; exact on the box blade's planar faces) or to the same fraction of
-//   the original ridge segment (ridge vertex). A move is kept only if it raises the smallest
-//   quality of its ring, turns no triangle over and keeps the vertex's wear depth.
+//   moves to the best of a few trial points (toward its ring's area-weighted centroid and its
+//   link's mean, and a compass of eight tangent directions at three step lengths), taken to the
+//   worn surface of the INPUT mesh: a face vertex to the nearest point of the input triangles of
+//   its own original face around its ring, a ridge vertex to a point of the input ridge polyline
+//   through it and its two ridge neighbours, a corner never. Its original position is the same
+//   barycentric combination of that input triangle's original positions (face vertex) or the
+//   same fraction of the original ridge segment (ridge vertex). Trial points are ranked by the
+//   smallest quality of the ring; the best is kept if it raises that quality and turns no ring
+//   triangle over (worn or original) nor shrinks one below min_area_fraction of its original.
+//   So every vertex stays on the eroded surface (to rounding), however curved; its wear depth is
+//   re-derived at the new point as its distance to the original surface (on a face, the
+//   barycentric interpolation of the input triangle's depths to that face's plane).
 // Only vertices whose original ring is planar (face) or whose original ridge is straight
 // (ridge) move, so the original surface is unchanged as a set. Throws Error on bad input
 // (sizes, indices, options, features of another mesh).
