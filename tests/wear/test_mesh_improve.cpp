@@ -452,7 +452,7 @@ TEST_CASE("improve_mesh mends a squashed column beside a worn-in ridge, keeping 
   // were. The original position of a moved face vertex is the barycentric combination, in the
   // input triangle that holds its new worn position, of that triangle's original positions.
   const std::vector<double> d0 = vertex_wear_depth(b.V, b.V0, b.F), d1 = vertex_wear_depth(m.V_m, m.V_original_m, m.F);
-  int moved_on_bulge = 0;
+  int moved_on_bulge = 0, ridge_moved = 0;
   double largest_depth_change = 0.0;
   for (int i = 0; i < b.V.rows(); ++i) {
     const Vec3 p = vertex(m.V_m, i), p0 = vertex(m.V_original_m, i);
@@ -466,6 +466,7 @@ TEST_CASE("improve_mesh mends a squashed column beside a worn-in ridge, keeping 
     }
     if (kind == VertexKind::ridge) CHECK(distance_to_feature_edges(p, b.V, b.features) <= exact);
     if (!moved) continue;
+    if (kind == VertexKind::ridge) ++ridge_moved;
     largest_depth_change = std::max(largest_depth_change, std::abs(d1[static_cast<std::size_t>(i)] - d0[static_cast<std::size_t>(i)]));
     // The wear depth, re-derived at the new point, is its distance to the original box.
     CHECK(std::abs(d1[static_cast<std::size_t>(i)] - box_surface_distance(p, Vec3(-4, -2, 1), Vec3(4, 2, 4))) <= exact);
@@ -487,9 +488,62 @@ TEST_CASE("improve_mesh mends a squashed column beside a worn-in ridge, keeping 
     CHECK(holders > 0);
   }
   CHECK(moved_on_bulge > 0);  // relocation on the curved part of the end face was needed
+  CHECK(ridge_moved > 0);     // and along the ridges
   CHECK(m.report.max_depth_change_m == Approx(largest_depth_change).margin(exact));
   // The volume: the change is the one reported, and small (the chord error of moving vertices
   // along faces curved by 0.05 and 0.95 over 3: 0.004 of 83 here).
   CHECK(m.report.volume_change_m3 == Approx(mesh_volume_m3(m.V_m, m.F) - mesh_volume_m3(b.V, b.F)).margin(exact));
   CHECK(std::abs(m.report.volume_change_m3) <= 1e-4 * mesh_volume_m3(b.V, b.F));
+}
+
+TEST_CASE("improve_mesh moves a ridge vertex along its curved worn ridge, its original along the straight one",
+          "[wear][improve]") {
+  // The worn box whose front face y = 1.9 is bowed in by 0.2 (1 - (x/4)^2), so its top and
+  // bottom ridges are curved (a bend of about 1.4 degrees at each vertex); the top front ridge
+  // vertex at x = 1 pushed 0.85 of the way to its neighbour at x = 2 along the worn polyline,
+  // its original position as far along the original edge.
+  const TriangleMesh mesh = unit_box();
+  SliverBox b{worn_box(mesh.V_m, 0.1), mesh.V_m, mesh.F, detect_features(mesh.V_m, mesh.F)};
+  for (int i = 0; i < b.V.rows(); ++i)
+    if (b.V0(i, 1) == 2.0) b.V(i, 1) -= 0.2 * (1.0 - std::pow(b.V0(i, 0) / 4.0, 2));
+  const int i = find_vertex(b.V0, Vec3(1, 2, 4)), j = find_vertex(b.V0, Vec3(2, 2, 4));
+  REQUIRE(b.features.kind[static_cast<std::size_t>(i)] == VertexKind::ridge);
+  b.V.row(i) += 0.85 * (b.V.row(j) - b.V.row(i));
+  b.V0.row(i) += 0.85 * (b.V0.row(j) - b.V0.row(i));
+  REQUIRE(validate_mesh(b.V, b.F).ok);
+  REQUIRE(min_triangle_quality(b.V, b.F) < 0.3);
+  MeshImproveOptions o;
+  o.flip = false;  // relocation alone
+  const ImprovedMesh m = improve_mesh(b.V, b.F, b.V0, b.features, o);
+  INFO("moved " << m.report.vertices_moved << ", quality " << m.report.min_quality_after);
+  CHECK(m.report.min_quality_after >= o.quality_threshold);
+  CHECK(validate_mesh(m.V_m, m.F).ok);
+  const Vec3 p = vertex(m.V_m, i), p0 = vertex(m.V_original_m, i);
+  REQUIRE(p != vertex(b.V, i));
+  // On the input worn ridge (it bends at its input neighbours: the move is not along a straight
+  // line through them), and the original on the original straight edge y = 2, z = 4.
+  CHECK(distance_to_feature_edges(p, b.V, b.features) <= exact);
+  CHECK(std::abs(p0.y() - 2.0) <= exact);
+  CHECK(std::abs(p0.z() - 4.0) <= exact);
+  const auto& nb = b.features.ridge_neighbours[static_cast<std::size_t>(i)];
+  CHECK((p0 - vertex(m.V_original_m, nb[0])).dot(vertex(m.V_original_m, nb[1]) - p0) > 0.0);
+  // The original position is as far along the original segment as the worn one along the input
+  // worn segment that holds it.
+  for (const int n : {nb[0], nb[1]}) {
+    const Vec3 a = vertex(b.V, i), c = vertex(b.V, n);
+    const double t = (p - a).dot(c - a) / (c - a).squaredNorm();
+    if (!(t > 0.0 && t < 1.0 && (a + t * (c - a) - p).norm() <= exact)) continue;
+    CHECK((vertex(b.V0, i) + t * (vertex(b.V0, n) - vertex(b.V0, i)) - p0).norm() <= exact);
+  }
+  // Every other vertex on the input surface, corners where they were; the wear depths are the
+  // distances to the original box, the moved vertex's re-derived at its new point.
+  const std::vector<double> d1 = vertex_wear_depth(m.V_m, m.V_original_m, m.F);
+  for (int k = 0; k < b.V.rows(); ++k) {
+    CHECK(distance_to_mesh(vertex(m.V_m, k), b.V, b.F) <= exact);
+    CHECK(std::abs(d1[static_cast<std::size_t>(k)] - box_surface_distance(vertex(m.V_m, k), Vec3(-4, -2, 1), Vec3(4, 2, 4))) <= exact);
+    if (b.features.kind[static_cast<std::size_t>(k)] == VertexKind::corner) CHECK(vertex(m.V_m, k) == vertex(b.V, k));
+  }
+  const MeshFeatures again = detect_features(m.V_original_m, m.F);
+  CHECK(again.feature_edges == b.features.feature_edges);
+  CHECK(again.kind == b.features.kind);
 }
