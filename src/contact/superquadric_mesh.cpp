@@ -15,6 +15,8 @@ using namespace sq_detail;
 
 namespace {
 
+const double cos_merge_angle = std::cos(25.0 * pi / 180.0);  // contacts closer in normal are one
+
 Vec3 row(const MatrixX3d& V, int i) { return V.row(i).transpose(); }
 
 Vec3 triangle_normal(const MatrixX3d& V, const MatrixX3i& F, int t) {
@@ -49,6 +51,24 @@ MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F) {
   adj.normal.resize(static_cast<std::size_t>(F.rows()));
   for (int t = 0; t < F.rows(); ++t) adj.normal[static_cast<std::size_t>(t)] = triangle_normal(V, F, t);
   adj.flat.assign(static_cast<std::size_t>(F.rows()), 0);
+  adj.edge_cone_rad.assign(3 * static_cast<std::size_t>(F.rows()), pi);
+  for (int t = 0; t < F.rows(); ++t) {
+    const Vec3& N = adj.normal[static_cast<std::size_t>(t)];
+    for (int k = 0; k < 3; ++k) {
+      const int va = F(t, k), vb = F(t, (k + 1) % 3);
+      const Vec3 p0 = row(V, va), p1 = row(V, vb), opp = row(V, F(t, (k + 2) % 3));
+      Vec3 u = (p1 - p0).cross(N).normalized();  // across the edge, away from the triangle
+      if (u.dot(opp - p0) > 0.0) u = -u;
+      for (int e = adj.around.start[va]; e < adj.around.start[va + 1]; ++e) {
+        const int s = adj.around.tri[e];
+        if (s == t || (F(s, 0) != vb && F(s, 1) != vb && F(s, 2) != vb)) continue;
+        const Vec3& N2 = adj.normal[static_cast<std::size_t>(s)];
+        adj.edge_cone_rad[3 * static_cast<std::size_t>(t) + static_cast<std::size_t>(k)] =
+            std::atan2(N2.dot(u), N2.dot(N));
+        break;
+      }
+    }
+  }
   for (int t = 0; t < F.rows(); ++t) {
     const Vec3& N = adj.normal[static_cast<std::size_t>(t)];
     std::uint8_t bits = 0;
@@ -63,14 +83,21 @@ MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F) {
 
 namespace {
 
-// No vertex of a triangle around vertex vi lies further along n than vi itself.
+// No vertex of a triangle around vertex vi lies further along n than vi itself, beyond a slope
+// of 1e-3 (0.06 degrees): n . (w - v) <= 1e-3 |w - v|. A worn mesh is wavy (after mini-sq's
+// first window a ridge's vertices lie 0.1-0.4 um off a line, slopes of 3e-4 over 0.5 mm edges)
+// and its contacts must not vanish for that; a slope below 1e-3 costs at most 1e-3 of the part of
+// the neighbour's edge inside the particle (2 um across a whole mini-sq particle, far less in
+// practice, and the neighbour's own feature, if deeper, is kept by the merge). The fake edge
+// between coplanar triangles this rule was made for is not searched at all now: its normal
+// cone is empty (FeatureMask::edge_cone_rad).
 bool extreme_at(const MatrixX3d& V, const MatrixX3i& F, const MeshAdjacency& adj, int vi, const Vec3& n) {
   const Vec3 p = row(V, vi);
   for (int e = adj.around.start[vi]; e < adj.around.start[vi + 1]; ++e) {
     const int s = adj.around.tri[e];
     for (int k = 0; k < 3; ++k) {
       const Vec3 d = row(V, F(s, k)) - p;
-      if (n.dot(d) > 1e-7 * d.norm()) return false;
+      if (n.dot(d) > 1e-3 * d.norm()) return false;
     }
   }
   return true;
@@ -94,6 +121,26 @@ int feature_vertices(const MatrixX3i& F, const SuperquadricMeshContact& c, int o
   return 1;
 }
 
+// The feature's vertices are extreme along n for the mesh around them (FeatureMask::genuine).
+struct GenuineContext {
+  const MatrixX3d* V;
+  const MatrixX3i* F;
+  const MeshAdjacency* adj;
+  int vi[3];
+};
+bool feature_is_genuine(const void* context, TriangleFeature feature, const Vec3& n) {
+  const auto& g = *static_cast<const GenuineContext*>(context);
+  const int fk = static_cast<int>(feature);
+  if (fk >= static_cast<int>(TriangleFeature::edge_ab) && fk <= static_cast<int>(TriangleFeature::edge_ca)) {
+    const int k = fk - static_cast<int>(TriangleFeature::edge_ab);
+    return extreme_at(*g.V, *g.F, *g.adj, g.vi[k], n) &&
+           extreme_at(*g.V, *g.F, *g.adj, g.vi[(k + 1) % 3], n);
+  }
+  if (fk >= static_cast<int>(TriangleFeature::vertex_a))
+    return extreme_at(*g.V, *g.F, *g.adj, g.vi[fk - static_cast<int>(TriangleFeature::vertex_a)], n);
+  return true;
+}
+
 int feature_dimension(TriangleFeature f) {
   if (f == TriangleFeature::face) return 2;
   return static_cast<int>(f) <= static_cast<int>(TriangleFeature::edge_ca) ? 1 : 0;
@@ -115,7 +162,8 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
                                const MatrixX3i& F, const MeshAdjacency& adj, const std::int32_t* candidates,
                                int n_candidates, SuperquadricMeshContact* out, int max_out,
                                const ShapeContactOptions& o, ContactCounters* counters) {
-  if (adj.normal.size() != static_cast<std::size_t>(F.rows()) || adj.flat.size() != adj.normal.size())
+  if (adj.normal.size() != static_cast<std::size_t>(F.rows()) || adj.flat.size() != adj.normal.size() ||
+      adj.edge_cone_rad.size() != 3 * adj.normal.size())
     throw Error("super-quadric mesh contact: the mesh adjacency was built for another mesh");
   const double r_bound = superquadric_bounding_radius_m(A);
   const Mat3 R = q.normalized().toRotationMatrix();
@@ -137,21 +185,16 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
     for (int k = 0; k < 3; ++k) {
       mask.edge[k] = (flat & (1 << k)) == 0;
       mask.vertex[k] = (flat & (1 << (3 + k))) == 0;
+      mask.edge_cone_rad[k] = adj.edge_cone_rad[3 * static_cast<std::size_t>(t) + static_cast<std::size_t>(k)];
     }
+    // The triangle reports the least overlap among its genuine features only.
+    const GenuineContext genuine{&V, &F, &adj, {vi[0], vi[1], vi[2]}};
+    mask.genuine = feature_is_genuine;
+    mask.context = &genuine;
     TriangleFeature feature;
     const ShapeContact sc = triangle_contact(A, x, R, r_bound, a, b, c, o, mask, feature, &shortcuts);
     if (counters) count_contact(*counters, sc);
     if (!sc.touching) continue;
-    // Genuine: the feature is extreme along n for the mesh around it too.
-    const int fk = static_cast<int>(feature);
-    bool genuine = true;
-    if (fk >= static_cast<int>(TriangleFeature::edge_ab) && fk <= static_cast<int>(TriangleFeature::edge_ca)) {
-      const int k = fk - static_cast<int>(TriangleFeature::edge_ab);
-      genuine = extreme_at(V, F, adj, vi[k], sc.normal) && extreme_at(V, F, adj, vi[(k + 1) % 3], sc.normal);
-    } else if (fk >= static_cast<int>(TriangleFeature::vertex_a)) {
-      genuine = extreme_at(V, F, adj, vi[fk - static_cast<int>(TriangleFeature::vertex_a)], sc.normal);
-    }
-    if (!genuine) continue;
     // Merge with an earlier genuine candidate: same normal, and the same place or touching
     // features (a vertex on an edge that carries the contact, say).
     const SuperquadricMeshContact cand{t, feature, sc};
@@ -175,6 +218,15 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
         out[j] = cand;
       }
       break;
+    }
+    if (merged) continue;
+    // A particle over a shallow crease of a worn, wavy surface touches it at several features
+    // whose normals differ by a fraction of a degree: one contact, the deepest, as for spheres
+    // (BladeGrid::find, 25 degrees), or it would feel the surface two or three times over.
+    for (int j = 0; j < n_out && !merged; ++j) {
+      if (!(out[j].contact.normal.dot(sc.normal) > cos_merge_angle)) continue;
+      merged = true;
+      if (sc.overlap_m > out[j].contact.overlap_m) out[j] = cand;
     }
     if (merged) continue;
     if (n_out == max_out) throw Error("super-quadric mesh contact: more than " + std::to_string(max_out) + " contacts");

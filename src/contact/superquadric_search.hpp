@@ -149,10 +149,22 @@ ShapeContact solve(const Body& A, const Body& B, const Vec3& n0, double L, const
 
 // ---- One triangle, feature by feature (superquadric_triangle.cpp).
 
-// Which triangle features the search may skip (the mesh knows that flat ones are never genuine).
+// What the mesh knows of a triangle's features: which the search may skip (flat ones are never
+// genuine), each edge's normal cone, and whether a feature is genuine at a normal. A triangle of
+// a mesh has no business reporting a normal that is not its feature's for the mesh: deep in a
+// particle that is bigger than the triangles, the lone triangle's least overlap is often at such
+// a normal (across an edge towards the back of the mesh, a vertex's nearest way out sideways),
+// and a triangle that kept it would hide its genuine features.
 struct FeatureMask {
   bool edge[3] = {true, true, true};    // ab, bc, ca
   bool vertex[3] = {true, true, true};  // a, b, c
+  // Edge k's normals n(theta) = cos theta N + sin theta u (u in the plane, across the edge, away
+  // from the triangle) for theta in [0, edge_cone_rad[k]]: the angle to the other triangle's
+  // normal on the edge, <= 0 for a concave or flat edge; pi for a lone triangle (every normal).
+  double edge_cone_rad[3] = {pi, pi, pi};
+  // Whether an edge or vertex feature of the triangle is genuine at normal n (nullptr: always).
+  bool (*genuine)(const void* context, TriangleFeature feature, const Vec3& n) = nullptr;
+  const void* context = nullptr;
 };
 
 // Cheap certified rejections for the triangles of one particle (the mesh search passes them;

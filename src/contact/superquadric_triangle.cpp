@@ -175,9 +175,18 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     };
     double fe;
     bool refined = false;
-    const double th =
+    double th =
         scan_newton_minimise(f_edge, f_edge3, 0.0, pi, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined,
                              scanned[k] ? scan[k] : nullptr);
+    const double cone = mask.edge_cone_rad[k];
+    if (fe > 0.0 && th > cone) {
+      // The least overlap lies beyond the edge's normal cone, where the mesh's support is another
+      // feature: the edge's own is the least over its cone (none for a concave or flat edge; one
+      // at the cone's end is the other face's).
+      if (!(cone > 1e-8)) continue;
+      th = scan_newton_minimise(f_edge, f_edge3, 0.0, cone, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined);
+      if (fe > 0.0 && th > cone - 1e-8) continue;
+    }
     if (!(fe > 0.0)) {
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
       best.overlap_m = fe;
@@ -193,10 +202,12 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     if (!refined) body_support(bA, -n, p);
     const double t = (p - p0).dot(e) / e2;
     if (t < 0.0 || t > 1.0) continue;  // the minimum belongs to a vertex
+    const auto edge_feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::edge_ab) + k);
+    if (mask.genuine && !mask.genuine(mask.context, edge_feature, n)) continue;
     f_best = fe;
     n_best = n;
     p_best = p;
-    feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::edge_ab) + k);
+    feature = edge_feature;
   }
   // Vertices inside the particle: their depth (pair method with B a point).
   for (int k = 0; k < 3; ++k) {
@@ -216,10 +227,12 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     if (!cv.touching || cv.overlap_m >= f_best) continue;
     const Vec3& n = cv.normal;
     if (n.dot(v[(k + 1) % 3] - v[k]) > 0.0 || n.dot(v[(k + 2) % 3] - v[k]) > 0.0) continue;  // outside its cone
+    const auto vertex_feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::vertex_a) + k);
+    if (mask.genuine && !mask.genuine(mask.context, vertex_feature, n)) continue;
     f_best = cv.overlap_m;
     n_best = n;
     p_best = v[k] - cv.overlap_m * n;
-    feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::vertex_a) + k);
+    feature = vertex_feature;
     best.iterations = cv.iterations;
     best.used_fallback = cv.used_fallback;
     best.failed = cv.failed;

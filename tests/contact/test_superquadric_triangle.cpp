@@ -395,3 +395,49 @@ TEST_CASE("triangle shortcuts never reject a triangle the full search finds touc
   CHECK(rejected > 200);
   CHECK(wrongly_rejected > 10);
 }
+
+TEST_CASE("a worn ridge's contact survives a neighbour vertex a fraction of a micron off the line", "[superquadric]") {
+  // mini-sq window 2 (step-001.h5, the first worn blade): particle 1266 and others sank into the
+  // blade's top ridge unseen, then left it at 3-14 m/s. The erosion leaves the ridge wavy, its
+  // vertices 0.1-0.4 um off a line (relative 3e-4), and the ridge edge under the particle was
+  // rejected as "not extreme" because its next vertex along the ridge lay 0.14 um further along
+  // the normal, though nowhere near the particle; the vertices were outside the particle, so no
+  // feature was left. Here: the mini-sq blade's ridge, one vertex lowered 0.2 um.
+  TriangleMesh mesh = build_blade_mesh(0.02, 0.002, 0.007, 0.0001, 0.0005);
+  const double top = 0.0071, side = -0.001;
+  std::vector<int> ridge;
+  for (int i = 0; i < mesh.V_m.rows(); ++i)
+    if (std::abs(mesh.V_m(i, 1) - side) < 1e-12 && std::abs(mesh.V_m(i, 2) - top) < 1e-12 && mesh.V_m(i, 0) > 0.0005 &&
+        mesh.V_m(i, 0) < 0.003)
+      ridge.push_back(i);
+  std::sort(ridge.begin(), ridge.end(), [&](int i, int j) { return mesh.V_m(i, 0) < mesh.V_m(j, 0); });
+  REQUIRE(ridge.size() >= 3);
+  const int v1 = ridge[1], v2 = ridge[2];
+  const Vec3 P = 0.5 * (mesh.V_m.row(v1) + mesh.V_m.row(v2)).transpose();  // mid-edge on the ridge
+  const SuperQuadric s{0.0007, 0.0006, 0.00055, 2.5};
+  // Place the particle 5 um deep against the straight ridge (normals across it, by a fine scan).
+  const Vec3 n0 = Vec3(0, -1, 1).normalized();
+  Vec3 x = P + 0.0007 * n0;
+  for (int pass = 0; pass < 4; ++pass) {
+    double g_min = 1e300;
+    for (int k = 0; k <= 20000; ++k) {
+      const double th = 0.5 * pi * k / 20000;
+      const Vec3 n(0, -std::cos(th), std::sin(th));
+      g_min = std::min(g_min, superquadric_support(s, -n) + n.dot(P - x));
+    }
+    x += (g_min - 5e-6) * n0;
+  }
+  SuperquadricMeshContact out[16];
+  const MeshAdjacency straight = build_mesh_adjacency(mesh.V_m, mesh.F);
+  const int n_straight = superquadric_mesh_contacts(s, x, Quat::Identity(), mesh.V_m, mesh.F, straight, nullptr, 0, out, 16);
+  REQUIRE(n_straight == 1);
+  CHECK(out[0].contact.overlap_m == Approx(5e-6).epsilon(1e-6));
+  const Vec3 normal_straight = out[0].contact.normal;
+
+  mesh.V_m(v1, 2) -= 2e-7;  // the dent: v1's neighbours along the ridge now lie further along n
+  const MeshAdjacency worn = build_mesh_adjacency(mesh.V_m, mesh.F);
+  const int n_worn = superquadric_mesh_contacts(s, x, Quat::Identity(), mesh.V_m, mesh.F, worn, nullptr, 0, out, 16);
+  REQUIRE(n_worn == 1);
+  CHECK(std::abs(out[0].contact.overlap_m - 5e-6) < 2e-7);
+  CHECK((out[0].contact.normal - normal_straight).norm() < 1e-3);
+}

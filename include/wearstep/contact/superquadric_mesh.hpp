@@ -22,6 +22,9 @@ struct MeshAdjacency {
   // Per triangle: bit k set if edge k (ab, bc, ca) lies between coplanar triangles, bit 3 + k if
   // vertex k lies inside a flat region (those features are never searched: see below).
   std::vector<std::uint8_t> flat;
+  // Per triangle edge (3 t + k): the angle from the triangle's normal, turning across the edge,
+  // to the other triangle's normal there (the edge's normal cone); <= 0 for a concave edge.
+  std::vector<double> edge_cone_rad;
 };
 MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F);
 
@@ -38,16 +41,22 @@ struct SuperquadricMeshContact {
 //     and plane come within the particle's bounding radius gives superquadric_triangle_contact,
 //     except that edges between coplanar triangles and vertices inside a flat region are not
 //     searched (a contact there is never genuine: it is a neighbour's face contact).
-//  2. A touching candidate is genuine only if its feature is also extreme for the mesh around it:
+//  2. A feature counts only if it is genuine, extreme for the mesh around it along its normal:
 //     no vertex w of a triangle sharing a vertex of the feature lies further along the normal,
-//     n . (w - v) <= 1e-7 |w - v|. (A fake edge between coplanar triangles fails this: the
-//     neighbour's far vertex lies further along the tilted normal.)
+//     n . (w - v) <= 1e-3 |w - v| (a slope of 0.06 degrees: a worn mesh is wavy, its ridges a few
+//     1e-4 off straight, and a tolerance of 1e-7 lost the contacts on them). An edge is searched
+//     over its normal cone only (MeshAdjacency::edge_cone_rad), so the fake edge between
+//     coplanar triangles, whose cone is empty, is never a candidate. Each triangle reports the
+//     least overlap among its genuine features (not its least overlap, if that is genuine).
 //  3. Genuine candidates whose normals agree within 1e-6 rad and that either lie within 1e-6 of
 //     the bounding radius of each other or have features sharing a mesh vertex (a vertex on the
 //     edge that carries the contact) are merged. The same mesh feature seen from several
 //     triangles is owned by the lowest triangle index, with its values; between different
 //     features the deeper one speaks for the contact (within 1e-9 relative: face before edge
 //     before vertex, then the lower triangle).
+//  4. Then, as for spheres, a candidate whose normal is within 25 degrees of a kept contact's is
+//     the same contact: the deeper of the two is kept, with its triangle and values (a particle
+//     over a shallow crease of a worn surface would otherwise feel it two or three times).
 // Candidates are visited in the given order (pass them sorted, as the grid does, for results
 // that do not depend on the broad phase). Writes at most max_out contacts sorted by triangle and
 // returns their number; throws Error if more would be needed. No allocation.
