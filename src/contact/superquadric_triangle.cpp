@@ -223,12 +223,23 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     const Body bP{nullptr, v[k], Mat3::Identity()};
     const double vn = v[k].norm();
     const Vec3 n0 = vn > 0.0 ? Vec3(-v[k] / vn) : Vec3(N);
-    const ShapeContact cv = solve(bA, bP, n0, L, o, Vec3::Zero());
+    const auto vertex_feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::vertex_a) + k);
+    // The vertex's own normals: within its cone on this triangle and genuine for the mesh.
+    auto vertex_normal = [&](const Vec3& n) {
+      return !(n.dot(v[(k + 1) % 3] - v[k]) > 0.0 || n.dot(v[(k + 2) % 3] - v[k]) > 0.0) &&
+             (!mask.genuine || mask.genuine(mask.context, vertex_feature, n));
+    };
+    ShapeContact cv = solve(bA, bP, n0, L, o, Vec3::Zero());
+    if (mask.genuine && cv.touching && !vertex_normal(cv.normal)) {
+      // A vertex deep in the particle has several least depths; the one found from the centre's
+      // direction is often a way out sideways, through the back of the mesh. Search again from
+      // the triangle's normal, inside the vertex's normals.
+      const ShapeContact again = solve(bA, bP, N, L, o, Vec3::Zero());
+      if (again.touching) cv = again;
+    }
     if (!cv.touching || cv.overlap_m >= f_best) continue;
     const Vec3& n = cv.normal;
-    if (n.dot(v[(k + 1) % 3] - v[k]) > 0.0 || n.dot(v[(k + 2) % 3] - v[k]) > 0.0) continue;  // outside its cone
-    const auto vertex_feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::vertex_a) + k);
-    if (mask.genuine && !mask.genuine(mask.context, vertex_feature, n)) continue;
+    if (!vertex_normal(n)) continue;  // outside its cone, or not genuine
     f_best = cv.overlap_m;
     n_best = n;
     p_best = v[k] - cv.overlap_m * n;
