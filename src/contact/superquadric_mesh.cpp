@@ -57,8 +57,7 @@ MeshAdjacency build_mesh_adjacency(const MatrixX3d& V, const MatrixX3i& F) {
     for (int k = 0; k < 3; ++k) {
       const int va = F(t, k), vb = F(t, (k + 1) % 3);
       const Vec3 p0 = row(V, va), p1 = row(V, vb), opp = row(V, F(t, (k + 2) % 3));
-      Vec3 u = (p1 - p0).cross(N).normalized();  // across the edge, away from the triangle
-      if (u.dot(opp - p0) > 0.0) u = -u;
+      const Vec3 u = edge_outward(p0, p1, opp, N);
       for (int e = adj.around.start[va]; e < adj.around.start[va + 1]; ++e) {
         const int s = adj.around.tri[e];
         if (s == t || (F(s, 0) != vb && F(s, 1) != vb && F(s, 2) != vb)) continue;

@@ -189,6 +189,10 @@ struct TriangleShortcuts {
   double face_h = 0.0;
 };
 
+// The unit direction in a triangle's plane (normal N) across its edge p0 p1, away from the
+// opposite vertex opp: the edge's normals are cos theta N + sin theta u.
+Vec3 edge_outward(const Vec3& p0, const Vec3& p1, const Vec3& opp, const Vec3& N);
+
 // R: the particle's rotation matrix (of q normalised); r_bound: its bounding radius.
 ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound, const Vec3& a_m,
                               const Vec3& b_m, const Vec3& c_m, const ShapeContactOptions& o, const FeatureMask& mask,

@@ -24,13 +24,6 @@ bool edge_in_reach(const Vec3& p0, const Vec3& p1, double r_bound) {
   return !((p0 + t0 * e).norm() > r_bound);
 }
 
-// The unit direction in the triangle's plane across edge p0 p1, away from the opposite vertex.
-Vec3 edge_outward(const Vec3& p0, const Vec3& p1, const Vec3& opp, const Vec3& N) {
-  Vec3 u = (p1 - p0).cross(N).normalized();
-  if (u.dot(opp - p0) > 0.0) u = -u;
-  return u;
-}
-
 // The edge function f(theta) = n . p0 - h(-n), n = cos theta N + sin theta u: the triangle's
 // support along n (its edge p0 p1) against the particle's.
 inline double edge_f(const Body& bA, const Vec3& N, const Vec3& u, const Vec3& p0, double th) {
@@ -58,6 +51,12 @@ const ScanDirections& scan_directions() {
 }
 
 }  // namespace
+
+Vec3 edge_outward(const Vec3& p0, const Vec3& p1, const Vec3& opp, const Vec3& N) {
+  Vec3 u = (p1 - p0).cross(N).normalized();
+  if (u.dot(opp - p0) > 0.0) u = -u;
+  return u;
+}
 
 // R: the particle's rotation matrix (of q normalised); r_bound: its bounding radius.
 ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& R, double r_bound, const Vec3& a_m,
@@ -113,20 +112,24 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
   // the bound at the scan's inner directions of every such edge, then exact values at the scan's
   // directions, the ones the bound ranks first first. Those values are the scan's own (same
   // directions, same arithmetic), so a search that is still needed starts from them.
+  // The edges searched: not masked, and within the bounding sphere; u: across each, outward.
+  bool eligible[3] = {false, false, false};
+  Vec3 u_edge[3];
+  for (int k = 0; k < 3; ++k) {
+    if (!mask.edge[k] || !edge_in_reach(v[k], v[(k + 1) % 3], r_bound)) continue;
+    eligible[k] = true;
+    u_edge[k] = edge_outward(v[k], v[(k + 1) % 3], v[(k + 2) % 3], N);
+  }
   double scan[3][edge_scan_points + 1];
   bool scanned[3] = {false, false, false};
   if (shortcuts) {
     const double margin = 1e-9 * r_bound;
     const ScanDirections& sd = scan_directions();
     double f_bound[3][edge_scan_points + 1];
-    Vec3 u[3];
-    bool eligible[3] = {false, false, false};
     for (int k = 0; k < 3; ++k) {
-      if (!mask.edge[k] || !edge_in_reach(v[k], v[(k + 1) % 3], r_bound)) continue;
-      eligible[k] = true;
-      u[k] = edge_outward(v[k], v[(k + 1) % 3], v[(k + 2) % 3], N);
+      if (!eligible[k]) continue;
       for (int j = 1; j <= edge_scan_points; ++j) {
-        const Vec3 n = sd.cos[j] * N + sd.sin[j] * u[k];
+        const Vec3 n = sd.cos[j] * N + sd.sin[j] * u_edge[k];
         f_bound[k][j] = superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-n)) + n.dot(v[k]);
         if (f_bound[k][j] < -margin) return best;
       }
@@ -137,7 +140,7 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       for (int j = 1; j <= edge_scan_points; ++j) order[j - 1] = j;
       std::sort(order, order + edge_scan_points, [&](int i, int j) { return f_bound[k][i] < f_bound[k][j]; });
       for (const int j : order) {
-        scan[k][j] = edge_f(bA, N, u[k], v[k], edge_scan_angle(j));
+        scan[k][j] = edge_f(bA, N, u_edge[k], v[k], edge_scan_angle(j));
         if (scan[k][j] < -margin) return best;
       }
       scan[k][0] = h_face + N.dot(v[k]);  // (theta = 0: the face query's direction, exactly)
@@ -149,14 +152,12 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
   Vec3 n_best = N, p_best = Vec3::Zero();
   // Edges: normals n(theta) = cos theta N + sin theta u across the edge, theta in [0, pi].
   for (int k = 0; k < 3; ++k) {
-    if (!mask.edge[k]) continue;
+    if (!eligible[k]) continue;  // masked, or the segment misses the bounding sphere
     const Vec3& p0 = v[k];
     const Vec3& p1 = v[(k + 1) % 3];
-    const Vec3& opp = v[(k + 2) % 3];
     const Vec3 e = p1 - p0;
     const double e2 = e.squaredNorm();
-    if (!edge_in_reach(p0, p1, r_bound)) continue;  // the segment misses the bounding sphere
-    const Vec3 u = edge_outward(p0, p1, opp, N);
+    const Vec3& u = u_edge[k];
     auto f_edge = [&](double th) { return edge_f(bA, N, u, p0, th); };
     // With s the support point in -n (relative to the centre): f = n . (p0 - s),
     // f' = n' . (p0 - s), f'' = n'^T R H R^T n' - f (n'' = -n; H the support Hessian).
