@@ -51,6 +51,7 @@ struct Summary {
   // unworn position was moved along the original surface.
   double min_quality = 0.0;
   std::int64_t triangles_reconnected = 0, vertices_relocated = 0;
+  std::int64_t vertices_collapsed = 0, triangles_collapsed = 0;  // removed by local remeshes since step 0
   std::int64_t triangles_touched = 0;
   double median_rse = NAN;          // median relative standard error of S_E over touched triangles
   double energy_share_rse_10 = NAN; // share of the shear energy on triangles with RSE < 10%
@@ -111,6 +112,9 @@ Summary summarise(const std::string& path, const State& s) {
         m.triangles_reconnected += unworn.F.row(f) != s.blade.F.row(f) ? 1 : 0;
       for (Eigen::Index v = 0; v < s.blade.V_original_m.rows(); ++v)
         m.vertices_relocated += unworn.V_m.row(v) != s.blade.V_original_m.row(v) ? 1 : 0;
+    } else {
+      m.vertices_collapsed = static_cast<std::int64_t>(unworn.V_m.rows() - s.blade.V_original_m.rows());
+      m.triangles_collapsed = static_cast<std::int64_t>(unworn.F.rows() - s.blade.F.rows());
     }
   }
   if (t.blocks_done >= 2) {
@@ -222,6 +226,9 @@ void print_text(const Summary& m, const State& s) {
     std::printf("; mesh improvement since step 0: %lld triangles re-connected by edge flips, %lld vertices moved "
                 "along the surface", static_cast<long long>(m.triangles_reconnected),
                 static_cast<long long>(m.vertices_relocated));
+  if (m.vertices_collapsed != 0 || m.triangles_collapsed != 0)
+    std::printf("; local remesh since step 0: %lld vertices and %lld triangles removed by edge collapse",
+                static_cast<long long>(m.vertices_collapsed), static_cast<long long>(m.triangles_collapsed));
   std::printf("\n");
   const auto& w = s.wear;
   const bool per_area = m.c.wear.law == "per_area";

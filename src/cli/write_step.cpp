@@ -25,6 +25,11 @@ void print_erosion(const WearReport& x, const BladeCrossing& b) {
                 "standard error, window blocks)\n",
                 x.calibration_triangle, x.calibration_disc_triangles, x.calibration_disc_triangles == 1 ? "" : "s",
                 x.calibration_relative_error);
+  if (x.remesh.ran)
+    std::printf("  local remesh (the erosion could not move a triangle): %d edge collapses in %d attempt%s, %d vertices "
+                "and %d triangles removed, volume change %.3g mm^3, min quality %.3f before the erosion\n",
+                x.remesh.collapses, x.remesh.attempts, x.remesh.attempts == 1 ? "" : "s", x.remesh.vertices_removed,
+                x.remesh.triangles_removed, x.remesh.volume_change_m3 * 1e9, x.remesh.min_quality_after);
   if (x.improve_ran) {
     const MeshImproveReport& m = x.improve;
     std::printf("  mesh improvement (min quality %.3f below wear.min_triangle_quality): %d flips, %d vertices moved, min "

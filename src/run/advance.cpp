@@ -74,9 +74,12 @@ ErodeResult erode_window(const Case& c, const TimeStepInfo& ts, State& s) {
   try {
     r.wear = erode_blade(c, s);
   } catch (const WornThroughError& e) {
-    throw WornThroughError("the blade wears through at " + format_mm(e.position_m) + " (blade frame): " +
-                               format_mm(e.depth_m) + " of wear against " + format_mm(e.thickness_m) +
-                               " of material; no checkpoint written",
+    // vertex < 0: erode_blade's own message (a triangle no local remesh could save).
+    if (e.vertex < 0) throw WornThroughError(std::string(e.what()) + "; no checkpoint written", e.vertex, e.position_m,
+                                             e.thickness_m, e.depth_m);
+    throw WornThroughError("the blade wears through at " + format_mm(e.position_m) + " (blade frame) after window " +
+                               std::to_string(s.clock.windows_done) + ": " + format_mm(e.depth_m) +
+                               " of wear against " + format_mm(e.thickness_m) + " of material; no checkpoint written",
                            e.vertex, e.position_m, e.thickness_m, e.depth_m);
   }
   r.crossing_next = blade_crossing(c, ts, s);

@@ -1,6 +1,7 @@
 #include "wearstep/wear/blade_wear.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -10,6 +11,8 @@
 #include "wearstep/geometry/closest_point.hpp"
 #include "wearstep/geometry/mesh_measures.hpp"
 #include "wearstep/sim/window.hpp"
+#include "wearstep/core/format.hpp"
+#include "wearstep/wear/mesh_collapse.hpp"
 #include "wearstep/wear/wear_field.hpp"
 #include "wearstep/wear/wear_measures.hpp"
 #include "wearstep/wear/wear_law.hpp"
@@ -87,7 +90,85 @@ void pool_and_share(std::vector<std::int64_t>& x, const std::vector<std::int32_t
   for (std::size_t k = 0; k < group.size(); ++k) x[static_cast<std::size_t>(group[k])] = n[k];
 }
 
+
+// The edges of F, each once as (a, b) with a < b, ascending.
+std::vector<std::array<std::int32_t, 2>> mesh_edges(const MatrixX3i& F) {
+  std::vector<std::array<std::int32_t, 2>> e;
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t a = F(t, k), b = F(t, (k + 1) % 3);
+      e.push_back({std::min(a, b), std::max(a, b)});
+    }
+  std::sort(e.begin(), e.end());
+  e.erase(std::unique(e.begin(), e.end()), e.end());
+  return e;
+}
+
+// Candidate edges for a local remesh around a triangle the erosion cannot move (centre c,
+// radius): first those the erosion would shorten to less than half their length along their own
+// direction (a ridge about to run over the next vertex), shortest first; then those that wear has
+// compressed to less than compression times their original length, most compressed first.
+std::vector<std::array<std::int32_t, 2>> remesh_candidates(const MatrixX3d& V, const MatrixX3d& V0, const MatrixX3i& F,
+                                                           const MatrixX3d& U, const Vec3& c, double radius,
+                                                           double compression) {
+  std::vector<std::tuple<int, double, std::array<std::int32_t, 2>>> ranked;
+  for (const auto& e : mesh_edges(F)) {
+    const Vec3 a = row(V, e[0]), b = row(V, e[1]);
+    if (!((a - c).norm() <= radius && (b - c).norm() <= radius)) continue;
+    const Vec3 d = b - a, d_next = d + (U.row(e[1]) - U.row(e[0])).transpose();
+    const double length = d.norm(), length0 = (row(V0, e[1]) - row(V0, e[0])).norm();
+    if (d_next.dot(d) < 0.5 * d.squaredNorm())
+      ranked.emplace_back(0, length, e);
+    else if (length < compression * length0)
+      ranked.emplace_back(1, length / length0, e);
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<std::array<std::int32_t, 2>> out;
+  for (const auto& r : ranked) out.push_back(std::get<2>(r));
+  return out;
+}
 }  // namespace
+
+void carry_collapse(State& s, const std::vector<std::int32_t>& triangle_map,
+                    const std::vector<std::uint8_t>& triangle_removed, std::size_t n_triangles) {
+  Tally& T = s.tally;
+  for (auto* x : {&T.shear_energy_J, &T.slip_energy_J, &T.normal_impulse_N_s, &T.sliding_distance_m,
+                  &T.contact_time_s, &T.shear_block_J, &T.shear_block_sq_J2, &T.member_shear_m2_J2})
+    *x = renumber_triangle_sums(*x, triangle_map, n_triangles);
+  for (auto* x : {&T.contact_steps, &T.contacts_started}) *x = renumber_triangle_sums(*x, triangle_map, n_triangles);
+  // The last erosion's depth: a surviving triangle keeps its own.
+  std::vector<double>& d = s.wear.last_depth_m;
+  if (!d.empty()) {
+    std::vector<double> kept(n_triangles, 0.0);
+    for (std::size_t t = 0; t < d.size(); ++t)
+      if (!triangle_removed[t]) kept[static_cast<std::size_t>(triangle_map[t])] = d[t];
+    d = std::move(kept);
+  }
+  // Wall contacts follow their triangle's data; a contact on a removed triangle whose particle
+  // already touches the triangle it maps to is dropped (the survivor's own is kept).
+  WallHistory& W = s.wall_history;
+  const auto blade = static_cast<std::int32_t>(WallKind::blade);
+  std::vector<std::tuple<std::int64_t, std::int32_t, std::int32_t, int, std::size_t>> key;  // id, wall, tri, removed, row
+  for (std::size_t h = 0; h < W.size(); ++h) {
+    const bool on_blade = W.wall[h] == blade;
+    const auto t = static_cast<std::size_t>(W.triangle[h]);
+    key.emplace_back(W.particle_id[h], W.wall[h], on_blade ? triangle_map[t] : W.triangle[h],
+                     on_blade ? triangle_removed[t] : 0, h);
+  }
+  std::sort(key.begin(), key.end());
+  WallHistory sorted;
+  for (std::size_t k = 0; k < key.size(); ++k) {
+    const auto& [id, wall, tri, removed, h] = key[k];
+    if (k > 0 && wall == blade && std::get<0>(key[k - 1]) == id && std::get<1>(key[k - 1]) == wall && std::get<2>(key[k - 1]) == tri)
+      continue;
+    sorted.particle_id.push_back(id);
+    sorted.wall.push_back(wall);
+    sorted.triangle.push_back(tri);
+    sorted.normal.push_back(W.normal[h]);
+    sorted.xi_m.push_back(W.xi_m[h]);
+  }
+  W = std::move(sorted);
+}
 
 void carry_triangle_data(State& s, const MatrixX3d& V_before, const MatrixX3i& F_before, const ImprovedMesh& improved) {
   const auto& groups = improved.report.flip_groups;
@@ -214,24 +295,102 @@ WearReport erode_blade(const Case& c, State& s) {
       r.max_wear_triangle = static_cast<int>(f);
     }
 
-  // Node motion on a copy; the state changes only once every check has passed.
-  MatrixX3d V = s.blade.V_m;
-  r.erosion = erode(V, s.blade.F, features, depth_m);
-  r.check = validate_mesh(V, s.blade.F);
-  if (!r.check.ok) {
-    throw MeshRejected("worn blade mesh rejected: " + r.check.failed_check + " (" + r.check.detail + ")", V, s.blade.F);
+  // Node motion on a copy; the state changes only once every check has passed. Where the
+  // erosion cannot move a triangle however small the sub-step (vertices crowded where a ridge
+  // runs into a compressed face), the mesh before the erosion is remeshed around it by edge
+  // collapse (a full bowl with wear.min_triangle_quality > 0, as the improvement) and the
+  // erosion tried again: Vc, Fc, V0c, depth and features follow the collapses, triangle_map and
+  // removed carry the state's per-triangle data over once everything has passed.
+  MatrixX3d Vc = s.blade.V_m, V0c = s.blade.V_original_m;
+  MatrixX3i Fc = s.blade.F;
+  MeshFeatures feat = features;
+  std::vector<double> depth = depth_m;
+  std::vector<std::int32_t> triangle_map(static_cast<std::size_t>(Fc.rows()));
+  for (std::size_t t = 0; t < triangle_map.size(); ++t) triangle_map[t] = static_cast<std::int32_t>(t);
+  std::vector<std::uint8_t> removed(triangle_map.size(), 0);
+  const bool may_remesh = c.wear.min_triangle_quality > 0.0 && !c.bowl.half();
+  MatrixX3d V;
+  for (int attempt = 0;; ++attempt) {
+    V = Vc;
+    try {
+      r.erosion = erode(V, Fc, feat, depth);
+      break;
+    } catch (const ErosionStuckError& e) {
+      constexpr int max_attempts = 12;
+      const Vec3 at = triangle_centroid_m(Vc, Fc, e.triangle);
+      const auto worn_through = [&](const std::string& why) {
+        return WornThroughError("the blade is worn through at " + format_mm(at) + " (blade frame) after window " +
+                                    std::to_string(s.clock.windows_done) + ": " + why,
+                                -1, at, 0.0, 0.0);
+      };
+      if (!may_remesh) throw;
+      if (attempt == max_attempts)
+        throw worn_through("triangle " + std::to_string(e.triangle) + " still cannot be eroded after " +
+                           std::to_string(max_attempts) + " local remeshes (" + e.what() + ")");
+      // Around the stuck triangle: a disc of a few times the largest move, widened and made
+      // less selective (edges compressed less) on every attempt that could collapse nothing.
+      const MatrixX3d U = erosion_displacement_m(Vc, Fc, feat, depth);
+      double largest = 0.0;
+      for (Eigen::Index i = 0; i < U.rows(); ++i) largest = std::max(largest, U.row(i).norm());
+      std::vector<std::array<std::int32_t, 2>> candidates;
+      CollapsedMesh m;
+      for (int widen = 0; widen < 4 && m.report.collapses == 0; ++widen) {
+        const double radius = (3.0 + 2.0 * widen) * largest, compression = 0.6 + 0.15 * widen;
+        candidates = remesh_candidates(Vc, V0c, Fc, U, at, radius, compression);
+        m = collapse_edges(Vc, Fc, V0c, feat, candidates);
+      }
+      if (m.report.collapses == 0)
+        throw worn_through("triangle " + std::to_string(e.triangle) +
+                           " cannot be eroded (it would flip however small the sub-step) and no edge collapse "
+                           "around it is admissible");
+      r.remesh.attempts = attempt + 1;
+      r.remesh.collapses += m.report.collapses;
+      r.remesh.triangles_removed += m.report.triangles_removed;
+      r.remesh.volume_change_m3 += m.report.volume_change_m3;
+      r.remesh.min_quality_after = m.report.min_quality_after;
+      std::vector<double> kept(static_cast<std::size_t>(m.F.rows()), 0.0);
+      for (std::size_t t = 0; t < depth.size(); ++t)
+        if (!m.triangle_removed[t]) kept[static_cast<std::size_t>(m.triangle_map[t])] = depth[t];
+      depth = std::move(kept);
+      for (std::size_t t = 0; t < triangle_map.size(); ++t) {
+        const auto u = static_cast<std::size_t>(triangle_map[t]);
+        removed[t] = removed[t] || m.triangle_removed[u];
+        triangle_map[t] = m.triangle_map[u];
+      }
+      Vc = std::move(m.V_m);
+      Fc = std::move(m.F);
+      V0c = std::move(m.V_original_m);
+      const MeshFeatures before = std::move(feat);
+      feat = detect_features(V0c, Fc, c.wear.feature_angle_deg);
+      for (std::size_t v = 0; v < m.vertex_map.size(); ++v)
+        if (m.vertex_map[v] >= 0 && feat.kind[static_cast<std::size_t>(m.vertex_map[v])] != before.kind[v])
+          throw MeshRejected("remeshed blade rejected: the edge collapses changed the kind of vertex " +
+                                 std::to_string(v) + " (face, ridge, corner)",
+                             Vc, Fc);
+    }
   }
-  r.balance = mass_balance(s.blade.V_m, V, s.blade.F, depth_m);
+  if (r.remesh.collapses > 0) {
+    r.remesh.ran = true;
+    r.remesh.vertices_removed = r.remesh.collapses;
+    const MeshCheck before = validate_mesh(Vc, Fc);
+    if (!before.ok)
+      throw MeshRejected("remeshed blade rejected: " + before.failed_check + " (" + before.detail + ")", Vc, Fc);
+  }
+  r.check = validate_mesh(V, Fc);
+  if (!r.check.ok) {
+    throw MeshRejected("worn blade mesh rejected: " + r.check.failed_check + " (" + r.check.detail + ")", V, Fc);
+  }
+  r.balance = mass_balance(Vc, V, Fc, depth);
   if (r.balance.expected_m3 > 0.0 && !(std::abs(r.balance.ratio - 1.0) <= c.wear.mass_balance_tolerance)) {
     std::ostringstream o;
     o << "worn blade mesh rejected: mass balance off: volume lost " << r.balance.volume_lost_m3 * 1e9
       << " mm^3 against sum W_E A_E = " << r.balance.expected_m3 * 1e9 << " mm^3 (ratio " << r.balance.ratio
       << ", allowed 1 +- " << c.wear.mass_balance_tolerance << ", wear.mass_balance_tolerance)";
-    throw MeshRejected(o.str(), V, s.blade.F);
+    throw MeshRejected(o.str(), V, Fc);
   }
 
   for (Eigen::Index v = 0; v < V.rows(); ++v)
-    r.max_node_motion_m = std::max(r.max_node_motion_m, (V.row(v) - s.blade.V_m.row(v)).norm());
+    r.max_node_motion_m = std::max(r.max_node_motion_m, (V.row(v) - Vc.row(v)).norm());
 
   // Mesh improvement of the eroded mesh (a full bowl only: the half bowl pairs triangles with
   // their half-turn images, which a one-sided improvement would break).
@@ -243,7 +402,7 @@ WearReport erode_blade(const Case& c, State& s) {
     r.improve_ran = true;
     ImprovedMesh m;
     try {
-      m = improve_mesh(V, s.blade.F, s.blade.V_original_m, features, options);
+      m = improve_mesh(V, Fc, V0c, feat, options);
     } catch (const Error& e) {
       r.improve_refusal = std::string("the improvement failed: ") + e.what();
     }
@@ -253,7 +412,7 @@ WearReport erode_blade(const Case& c, State& s) {
       const MeshFeatures kept = detect_features(m.V_original_m, m.F, c.wear.feature_angle_deg);
       if (!check.ok) {
         r.improve_refusal = "the improved mesh fails validation: " + check.failed_check + " (" + check.detail + ")";
-      } else if (kept.feature_edges != features.feature_edges || kept.kind != features.kind) {
+      } else if (kept.feature_edges != feat.feature_edges || kept.kind != feat.kind) {
         r.improve_refusal = "the improved mesh changes the feature edges";
       } else {
         r.improve_accepted = true;
@@ -271,7 +430,12 @@ WearReport erode_blade(const Case& c, State& s) {
     w.calibration_triangle = r.calibration_triangle;
     w.calibration_relative_error = r.calibration_relative_error;
   }
-  w.last_depth_m = depth_m;
+  if (r.remesh.ran) {
+    carry_collapse(s, triangle_map, removed, static_cast<std::size_t>(Fc.rows()));
+    s.blade.F = Fc;
+    s.blade.V_original_m = V0c;
+  }
+  w.last_depth_m = depth;
   if (improved) {
     carry_triangle_data(s, V, s.blade.F, *improved);
     V = improved->V_m;

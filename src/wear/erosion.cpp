@@ -210,6 +210,18 @@ void check_options(const ErosionOptions& o) {
 
 }  // namespace
 
+MatrixX3d erosion_displacement_m(const MatrixX3d& V, const MatrixX3i& F, const MeshFeatures& features,
+                                 const std::vector<double>& wear_depth_m, const ErosionOptions& options) {
+  check_indices(V, F, "erosion_displacement_m");
+  if (features.kind.size() != static_cast<std::size_t>(V.rows()) || wear_depth_m.size() != static_cast<std::size_t>(F.rows()))
+    throw Error("erosion_displacement_m: the features or depths belong to a different mesh");
+  const std::vector<Vec3> av = area_vectors_m2(V, F);
+  const Incidence inc = build_incidence(V.rows(), F);
+  MatrixX3d U;
+  offset_displacement(features, inc, av, wear_depth_m, 1.0, options.eigenvalue_floor, U);
+  return U;
+}
+
 ErosionReport erode(MatrixX3d& V, const MatrixX3i& F, const MeshFeatures& features,
                     const std::vector<double>& wear_depth_m, const ErosionOptions& options) {
   check_indices(V, F, "erode");
@@ -268,10 +280,11 @@ ErosionReport erode(MatrixX3d& V, const MatrixX3i& F, const MeshFeatures& featur
       // After 40 halvings the step is far below rounding of the positions: the triangle is
       // already at the collapse limit (a thin part worn almost away) and the mesh needs remeshing.
       if (halvings == 40)
-        throw Error("erode: triangle " + std::to_string(bad.tri) + " near " +
-                    format_mm(triangle_centroid_m(X, F, bad.tri)) +
-                    (bad.flipped ? " would flip" : " would shrink below the allowed fraction of its original area") +
-                    " however small the sub-step");
+        throw ErosionStuckError(
+            "erode: triangle " + std::to_string(bad.tri) + " near " + format_mm(triangle_centroid_m(X, F, bad.tri)) +
+                (bad.flipped ? " would flip" : " would shrink below the allowed fraction of its original area") +
+                " however small the sub-step",
+            bad.tri, triangle_centroid_m(X, F, bad.tri), bad.flipped);
       fraction *= 0.5;
     }
     X.swap(X_try);

@@ -39,6 +39,17 @@ struct WearReport {
   std::string improve_refusal;
   MeshImproveReport improve;
   double improve_wall_s = 0.0;
+  // The local remesh before the erosion (edge collapse around triangles the erosion could not
+  // move, wear/mesh_collapse.hpp): whether it ran, the erosion attempts it took, what it removed.
+  struct Remesh {
+    bool ran = false;
+    int attempts = 0;
+    int collapses = 0;
+    int vertices_removed = 0;
+    int triangles_removed = 0;
+    double volume_change_m3 = 0.0;   // of the collapses (not counted in the mass balance)
+    double min_quality_after = 0.0;  // of the remeshed mesh before the erosion
+  } remesh;
 };
 
 // A worn mesh that failed validation or the mass balance: never written as a checkpoint, but
@@ -61,6 +72,17 @@ class MeshRejected : public Error {
 //   still add up), its sums of squares by the squares of those shares;
 // - last_depth_m takes the group's area-weighted mean depth on every new triangle.
 void carry_triangle_data(State& s, const MatrixX3d& V_before, const MatrixX3i& F_before, const ImprovedMesh& improved);
+
+// After edge collapses renumbered the triangles (triangle_map: old -> new, removed: the old
+// triangle is gone, its data carried by the one it maps to; n_triangles: the new count), carries
+// the state's per-triangle data over: the tally's sums (and sums of squares, the triangles'
+// blocks taken as independent) and counts add up on the new triangle, so every total is kept;
+// last_depth_m is a survivor's own (0 where only removed triangles map, which cannot happen);
+// wall contacts on the blade go to the mapped triangle, a removed triangle's dropped where the
+// particle already has a contact on that triangle; the wall history is sorted again by
+// (particle id, wall, triangle). Vertices and the mesh itself are the caller's.
+void carry_collapse(State& s, const std::vector<std::int32_t>& triangle_map,
+                    const std::vector<std::uint8_t>& removed, std::size_t n_triangles);
 
 // Erodes the blade of a state whose window just completed. A pooled tally (Tally::members >= 2)
 // counts as members x the window's duration. With wear.min_triangle_quality > 0 (full bowl) and

@@ -63,6 +63,22 @@ class WornThroughError : public Error {
   double depth_m;      // what this erosion would remove there, from both sides
 };
 
+// Thrown by erode when a sub-step flips or collapses a triangle however small it is made (the
+// mesh needs a local remesh there, wear/mesh_collapse.hpp); V is left unchanged.
+class ErosionStuckError : public Error {
+ public:
+  ErosionStuckError(const std::string& message, std::int32_t triangle, const Vec3& position_m, bool flipped)
+      : Error(message), triangle(triangle), position_m(position_m), flipped(flipped) {}
+  std::int32_t triangle;
+  Vec3 position_m;  // its centroid at the sub-step that could not be made (blade frame)
+  bool flipped;     // it would flip (else: shrink below the allowed fraction of its area)
+};
+
+// The displacement of every vertex for the whole of wear_depth_m on the planes of (V, F): the
+// first sub-step's linearisation (see erode), what the erosion is about to do to each vertex.
+MatrixX3d erosion_displacement_m(const MatrixX3d& V, const MatrixX3i& F, const MeshFeatures& features,
+                                 const std::vector<double>& wear_depth_m, const ErosionOptions& options = {});
+
 // Moves V (#V x 3) so that every triangle E of F (#F x 3) recedes inward by wear_depth_m[E]
 // (#F, >= 0, metres). Each sub-step offsets every triangle plane by its share of the depth and
 // moves vertex i to the weighted least-squares intersection of the offset planes of its
@@ -72,7 +88,7 @@ class WornThroughError : public Error {
 // the vertex moves along the normal by the area-weighted mean depth, which makes the volume
 // removed equal sum_E W_E A_E to first order exactly. A ridge vertex moves to where the offset
 // planes of its two sectors meet (no motion along the ridge), a corner to where all meet.
-// Throws WornThroughError (see above) or Error (bad sizes, negative or non-finite depths, no
+// Throws WornThroughError (see above), ErosionStuckError (no admissible sub-step) or Error (bad sizes, negative or non-finite depths, no
 // admissible sub-step, too many sub-steps); on any throw V is unchanged.
 ErosionReport erode(MatrixX3d& V, const MatrixX3i& F, const MeshFeatures& features,
                     const std::vector<double>& wear_depth_m, const ErosionOptions& options = {});
