@@ -233,7 +233,15 @@ TEST_CASE("collapse_edges refuses a collapse that would turn a triangle over, an
     }
   }
   REQUIRE(made);
-  const CollapsedMesh m = collapse_edges(bent.V, bent.F, bent.V0, features, {edge});
+  // Every other limit wide open, so only the turning over can refuse it; and with the same
+  // limits the control still collapses.
+  EdgeCollapseOptions open;
+  open.min_area_fraction = 0.0;
+  open.min_quality = 0.0;
+  open.max_turn_deg = 89.9;
+  open.max_volume_fraction = 1e9;
+  REQUIRE(collapse_edges(plain.V, plain.F, plain.V0, features, {edge}, open).report.collapses == 1);
+  const CollapsedMesh m = collapse_edges(bent.V, bent.F, bent.V0, features, {edge}, open);
   CHECK(m.report.collapses == 0);
   CHECK(m.report.refused == 1);
   CHECK(m.V_m == bent.V);
