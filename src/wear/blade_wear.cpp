@@ -107,16 +107,22 @@ std::vector<std::array<std::int32_t, 2>> mesh_edges(const MatrixX3i& F) {
 // Candidate edges for a local remesh around a triangle the erosion cannot move (centre c,
 // radius): first those the erosion would shorten to less than half their length along their own
 // direction (a ridge about to run over the next vertex), shortest first; then those that wear has
-// compressed to less than compression times their original length, most compressed first.
+// compressed to less than compression times their original length, most compressed first. Edges
+// anywhere that the erosion would turn around (a vertex run over) or that are crowded below 5% of
+// their original length join the first group: each would stop the erosion on a later attempt.
 std::vector<std::array<std::int32_t, 2>> remesh_candidates(const MatrixX3d& V, const MatrixX3d& V0, const MatrixX3i& F,
                                                            const MatrixX3d& U, const Vec3& c, double radius,
                                                            double compression) {
   std::vector<std::tuple<int, double, std::array<std::int32_t, 2>>> ranked;
   for (const auto& e : mesh_edges(F)) {
     const Vec3 a = row(V, e[0]), b = row(V, e[1]);
-    if (!((a - c).norm() <= radius && (b - c).norm() <= radius)) continue;
     const Vec3 d = b - a, d_next = d + (U.row(e[1]) - U.row(e[0])).transpose();
     const double length = d.norm(), length0 = (row(V0, e[1]) - row(V0, e[0])).norm();
+    if (!(d_next.dot(d) > 0.0 && length >= 0.05 * length0) && !((a - c).norm() <= radius && (b - c).norm() <= radius)) {
+      ranked.emplace_back(0, length, e);
+      continue;
+    }
+    if (!((a - c).norm() <= radius && (b - c).norm() <= radius)) continue;
     if (d_next.dot(d) < 0.5 * d.squaredNorm())
       ranked.emplace_back(0, length, e);
     else if (length < compression * length0)
@@ -316,7 +322,7 @@ WearReport erode_blade(const Case& c, State& s) {
       r.erosion = erode(V, Fc, feat, depth);
       break;
     } catch (const ErosionStuckError& e) {
-      constexpr int max_attempts = 12;
+      constexpr int max_attempts = 30;
       const Vec3 at = triangle_centroid_m(Vc, Fc, e.triangle);
       const auto worn_through = [&](const std::string& why) {
         return WornThroughError("the blade is worn through at " + format_mm(at) + " (blade frame) after window " +

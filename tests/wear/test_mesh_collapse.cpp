@@ -16,6 +16,7 @@
 #include "wearstep/geometry/blade_mesh.hpp"
 #include "wearstep/geometry/closest_point.hpp"
 #include "wearstep/geometry/mesh_measures.hpp"
+#include "wearstep/io/case.hpp"
 #include "wearstep/state/state.hpp"
 #include "wearstep/wear/blade_wear.hpp"
 #include "wearstep/wear/mesh_collapse.hpp"
@@ -325,4 +326,83 @@ TEST_CASE("collapse renumbering keeps the totals of per-triangle data and moves 
   CHECK(s.wall_history.particle_id[1] == 2);
   CHECK(s.wall_history.xi_m[1].x() == 3.0);
   CHECK(s.wall_history.triangle[2] == m.triangle_map[nf - 1]);
+}
+
+namespace {
+
+// A blade 2 x 2 x 1 mm (edge 0.5 mm) whose front (y = -1 mm) has worn 1.2 mm deep: every vertex
+// squeezed in y from [-1, 1] onto [0.2, 1] mm, the column of the end, top and bottom faces next
+// to the front ridges (y = -0.5 mm originally) crowded to 4 um from them, its triangles under 1%
+// of their original area; and a window whose power on the front face wears it 0.25 mm more. No
+// sub-step can erode that, whatever its size.
+State squeezed_blade(std::vector<double>& front_power_W) {
+  const TriangleMesh m = build_blade_mesh(0.002, 0.002, 0.001, 0.0, 0.0005);
+  State s;
+  s.blade.V_original_m = m.V_m;
+  s.blade.V_m = m.V_m;
+  for (int i = 0; i < m.V_m.rows(); ++i) {
+    const double y0 = m.V_m(i, 1);
+    s.blade.V_m(i, 1) = std::abs(y0 + 0.0005) < 1e-9 ? 0.000204 : 0.0006 + 0.4 * y0;  // -1 -> 0.2, -0.5 -> 0.204, 0 -> 0.6 mm
+  }
+  s.blade.F = m.F;
+  const auto nf = static_cast<std::size_t>(m.F.rows());
+  s.tally.resize(nf);
+  s.clock.dt_s = 1e-3;
+  s.clock.window_steps_total = 1000;
+  s.clock.window_steps_done = 1000;
+  s.clock.windows_done = 7;
+  const std::vector<Vec3> av = area_vectors_m2(s.blade.V_m, s.blade.F);
+  front_power_W.assign(nf, 0.0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (av[f].normalized().y() < -0.999) front_power_W[f] = 1.0 * av[f].norm();  // 1 W/m^2 x area
+    s.tally.shear_energy_J[f] = front_power_W[f] * 1.0;                           // a 1 s window
+    s.tally.contact_steps[f] = static_cast<std::int64_t>(f);
+  }
+  s.wear.vertex_depth_m = vertex_wear_depth(s.blade.V_m, s.blade.V_original_m, s.blade.F);
+  s.wear.last_depth_m.assign(nf, 0.0);
+  return s;
+}
+
+Case squeezed_case(double min_quality) {
+  Case c;
+  c.wear.law = "per_area";
+  c.wear.alpha_m3_per_W = 2.5e-4;  // 1 W/m^2 -> 0.25 mm
+  c.wear.min_triangle_quality = min_quality;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("erode_blade remeshes where the erosion is stuck and carries the state over", "[wear][collapse]") {
+  std::vector<double> power;
+  // Without the local remesh (it runs with the improvement only) the erosion cannot be made.
+  {
+    State s = squeezed_blade(power);
+    CHECK_THROWS_WITH(erode_blade(squeezed_case(0.0), s), Catch::Matchers::Contains("however small the sub-step"));
+  }
+  State s = squeezed_blade(power);
+  const double energy = std::accumulate(s.tally.shear_energy_J.begin(), s.tally.shear_energy_J.end(), 0.0);
+  const std::int64_t steps = std::accumulate(s.tally.contact_steps.begin(), s.tally.contact_steps.end(), std::int64_t{0});
+  const auto nv = s.blade.V_m.rows(), nf = s.blade.F.rows();
+  const WearReport r = erode_blade(squeezed_case(0.5), s);
+  INFO("remesh: " << r.remesh.collapses << " collapses in " << r.remesh.attempts << " attempts");
+  CHECK(r.remesh.ran);
+  CHECK(r.remesh.collapses > 0);
+  CHECK(r.check.ok);
+  CHECK(std::abs(r.balance.ratio - 1.0) <= 0.05);
+  CHECK(s.blade.V_m.rows() == nv - r.remesh.vertices_removed);
+  CHECK(s.blade.F.rows() == nf - r.remesh.triangles_removed);
+  CHECK(validate_mesh(s.blade.V_m, s.blade.F).ok);
+  // Every per-vertex and per-triangle array follows the new counts, the totals kept.
+  CHECK(s.blade.V_original_m.rows() == s.blade.V_m.rows());
+  CHECK(s.wear.vertex_depth_m.size() == static_cast<std::size_t>(s.blade.V_m.rows()));
+  CHECK(s.wear.last_depth_m.size() == static_cast<std::size_t>(s.blade.F.rows()));
+  CHECK(s.tally.shear_energy_J.size() == static_cast<std::size_t>(s.blade.F.rows()));
+  CHECK(s.tally.shear_block_sq_J2.size() == static_cast<std::size_t>(s.blade.F.rows()));
+  CHECK(std::accumulate(s.tally.shear_energy_J.begin(), s.tally.shear_energy_J.end(), 0.0) == Approx(energy).epsilon(1e-13));
+  CHECK(std::accumulate(s.tally.contact_steps.begin(), s.tally.contact_steps.end(), std::int64_t{0}) == steps);
+  // The features of the original mesh are still those of a box: 8 corners, 12 ridges' vertices.
+  const MeshFeatures after = detect_features(s.blade.V_original_m, s.blade.F);
+  CHECK(std::count(after.kind.begin(), after.kind.end(), VertexKind::corner) == 8);
+  CHECK(mesh_volume_m3(s.blade.V_original_m, s.blade.F) == Approx(0.002 * 0.002 * 0.001).epsilon(1e-12));
 }
