@@ -60,6 +60,10 @@ void EngineBase::load_histories() {
 }
 
 void EngineBase::store_histories() const {
+  if (!state_published_) {
+    throw Error("internal error: the contact histories were stored after a time step that did not publish the "
+                "particle state (Engine::time_step with publish_state false)");
+  }
   pairs_.store(s_.pair_history, shapes_);
   WallHistory& W = s_.wall_history;
   W = WallHistory{};

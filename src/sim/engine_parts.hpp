@@ -140,7 +140,8 @@ class EngineBase {
  public:
   EngineBase(const Scene& scene, State& state);
   virtual ~EngineBase() = default;
-  virtual void time_step(double blade_angle_after_rad) = 0;
+  // publish_state: Engine::time_step (wearstep/sim/engine.hpp).
+  virtual void time_step(double blade_angle_after_rad, bool publish_state) = 0;
   void store_histories() const;
   double last_blade_torque_N_m() const { return blade_torque_N_m_; }
   const EngineCounters& counters() const { return counters_; }
@@ -170,6 +171,9 @@ class EngineBase {
 
   const Scene& scene_;
   State& s_;
+  // False after a step that did not publish the state's particle arrays (store_histories and
+  // every other reader of them need a published step).
+  bool state_published_ = true;
   std::size_t n_ = 0;
   bool shapes_ = false;  // super-quadrics: pairs carry warm starts and gaps
   PairSlots pairs_;

@@ -167,7 +167,7 @@ State initialize_state(const Case& c, const TimeStepInfo& ts, const std::string&
       Engine engine(proxy, s);
       if (progress) progress(Progress{"settle as spheres", 0, report.proxy_settle_steps, 0.0, static_cast<std::int64_t>(P.size())});
       for (; settled < report.proxy_settle_steps; ++settled) {
-        engine.time_step(s.blade.angle_rad);
+        engine.time_step(s.blade.angle_rad, settled + 1 == report.proxy_settle_steps);
         if (progress && ((settled + 1) % every == 0 || settled + 1 == report.proxy_settle_steps))
           progress(Progress{"settle as spheres", settled + 1, report.proxy_settle_steps, 0.0,
                             static_cast<std::int64_t>(P.size())});
@@ -186,7 +186,7 @@ State initialize_state(const Case& c, const TimeStepInfo& ts, const std::string&
     if (progress)
       progress(Progress{"settle", 0, report.settle_steps - settled, 0.0, static_cast<std::int64_t>(s.particles.size())});
     for (std::int64_t i = settled; i < report.settle_steps; ++i) {
-      engine.time_step(s.blade.angle_rad);
+      engine.time_step(s.blade.angle_rad, i + 1 == report.settle_steps);
       if (progress && ((i + 1) % every == 0 || i + 1 == report.settle_steps))
         progress(Progress{"settle", i + 1 - settled, report.settle_steps - settled, 0.0,
                           static_cast<std::int64_t>(s.particles.size())});
@@ -199,7 +199,7 @@ State initialize_state(const Case& c, const TimeStepInfo& ts, const std::string&
     Engine engine(scene, s);
     if (progress) progress(Progress{"warm-up", 0, report.warmup_steps, 0.0, static_cast<std::int64_t>(s.particles.size())});
     for (std::int64_t i = 0; i < report.warmup_steps; ++i) {
-      engine.time_step(blade_angle_after_rad(start_angle, omega, dt, i + 1));
+      engine.time_step(blade_angle_after_rad(start_angle, omega, dt, i + 1), i + 1 == report.warmup_steps);
       if (progress && ((i + 1) % every == 0 || i + 1 == report.warmup_steps))
         progress(Progress{"warm-up", i + 1, report.warmup_steps, 0.0, static_cast<std::int64_t>(s.particles.size())});
     }

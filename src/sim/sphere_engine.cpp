@@ -18,7 +18,9 @@ SphereEngine::SphereEngine(const Scene& scene, State& state) : EngineBase(scene,
   if (!scene.half_bowl) walk_max_disp2_ = drift_all(false, nullptr);  // the first step's drift
 }
 
-void SphereEngine::time_step(double blade_angle_after_rad) {
+void SphereEngine::time_step(double blade_angle_after_rad, bool publish_state) {
+  // The half bowl's drift reads the state's arrays, so its walk always writes them.
+  publish_ = scene_.half_bowl || publish_state;
   // Half kick and drift: in the full bowl the last walk (or the constructor) did it already;
   // the half bowl does it now, since the seam crossing needs the whole drift first.
   const double max_disp2 = scene_.half_bowl ? drift_and_wrap() : walk_max_disp2_;
@@ -30,6 +32,7 @@ void SphereEngine::time_step(double blade_angle_after_rad) {
   const double max_speed2 =
       scene_.half_bowl ? force_walk<true>(blade_angle_after_rad) : force_walk<false>(blade_angle_after_rad);
   reduce_blade_tally(&ranges_.hits);
+  state_published_ = publish_;
   finish_step(max_speed2);
 }
 
@@ -219,6 +222,7 @@ void SphereEngine::walk_range(std::size_t r, const BladePose& pose, WallTally& w
   std::vector<std::int32_t>& hits = ranges_.hits[r];
   hits.clear();
   const int nxt = 1 - blade_.cur;
+  const bool publish = Seam || publish_;
   for (std::size_t p = p_begin; p < p_end; ++p) {
     // A partner's data is usually first needed here (partners above p have not been visited):
     // ask for the partners of a particle a few places ahead now, so the loads overlap instead
@@ -262,11 +266,13 @@ void SphereEngine::walk_range(std::size_t r, const BladePose& pose, WallTally& w
     accelerations(p, f, t, a, alpha);
     const Vec3 v = kin.v_half_m_s + half * a;
     const Vec3 w = kin.w_half_rad_s + half * alpha;
-    P.x_m[p] = kin.x_m;
-    P.force_N[p] = f;
-    P.torque_N_m[p] = t;
-    P.v_m_s[p] = v;
-    P.omega_rad_s[p] = w;
+    if (publish) {  // (the state's arrays: written only where the caller will read them)
+      P.x_m[p] = kin.x_m;
+      P.force_N[p] = f;
+      P.torque_N_m[p] = t;
+      P.v_m_s[p] = v;
+      P.omega_rad_s[p] = w;
+    }
     max_speed2 = std::max(max_speed2, v.squaredNorm());
     // Full bowl: the next step's half kick and drift, now, while p's lines are at hand (the
     // half bowl's seam crossing needs the whole drift first).

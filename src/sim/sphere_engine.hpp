@@ -17,7 +17,7 @@ namespace wearstep::engine {
 class SphereEngine final : public EngineBase {
  public:
   SphereEngine(const Scene& scene, State& state);
-  void time_step(double blade_angle_after_rad) override;
+  void time_step(double blade_angle_after_rad, bool publish_state) override;
 
  private:
   // Phases of a step.
@@ -66,6 +66,8 @@ class SphereEngine final : public EngineBase {
   // Full bowl: the next step's drift is done (into kin_ and sum_; the state keeps the
   // end-of-step positions), with this largest squared displacement since the rebuild.
   double walk_max_disp2_ = 0.0;
+  // This step's walk writes the state's particle arrays (Engine::time_step's publish_state).
+  bool publish_ = true;
 };
 
 }  // namespace wearstep::engine

@@ -37,7 +37,7 @@ SuperquadricEngine::SuperquadricEngine(const Scene& scene, State& state) : Engin
   load_histories();
 }
 
-void SuperquadricEngine::time_step(double blade_angle_after_rad) {
+void SuperquadricEngine::time_step(double blade_angle_after_rad, bool /*publish_state*/) {
   const double max_disp2 = drift_phase();
   if (scene_.half_bowl) wrap_across_seam();
   s_.blade.angle_rad = blade_angle_after_rad;

@@ -20,7 +20,7 @@ namespace wearstep::engine {
 class SuperquadricEngine final : public EngineBase {
  public:
   SuperquadricEngine(const Scene& scene, State& state);
-  void time_step(double blade_angle_after_rad) override;
+  void time_step(double blade_angle_after_rad, bool publish_state) override;  // (always publishes)
 
  private:
   // Phases of a step.

@@ -141,7 +141,8 @@ WindowResult run_window(const Case& c, const TimeStepInfo& ts, State& s, const W
   const auto loop_start = std::chrono::steady_clock::now();
   report(first);  // no steps done yet: starts the progress clock (rate and ETA count from here)
   for (std::int64_t done = first + 1; done <= target; ++done) {
-    engine.time_step(blade_angle_after_rad(k.window_start_angle_rad, omega, k.dt_s, done));
+    // Only the last step publishes the particle state: nothing reads it before the loop ends.
+    engine.time_step(blade_angle_after_rad(k.window_start_angle_rad, omega, k.dt_s, done), done == target);
     record_time_step(s, done, engine.last_blade_torque_N_m(), omega, sample_every);
     ++result.steps;
     if (scene.superquadric && result.steps % 500 == 0) {

@@ -143,3 +143,36 @@ TEST_CASE("sphere force walk: forces, torques and motion match a brute-force pai
   }
   omp_set_num_threads(threads_before);
 }
+
+TEST_CASE("sphere engine: steps that do not publish the state change no result, and the state waits for a published step",
+          "[engine][determinism]") {
+  const ContactParameters law = make_contact_law(2000.0, 2.0 / 7.0, 0.9, 0.4, 1.0);
+  Scene sc = floor_scene(law, 2e-6);
+  sc.has_floor = false;
+  sc.gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
+  const int threads_before = omp_get_max_threads();
+  omp_set_num_threads(2);
+  State every = dense_cluster(7), last_only = dense_cluster(7);
+  const std::vector<Vec3> x0 = last_only.particles.x_m;
+  {
+    Engine a(sc, every), b(sc, last_only);
+    for (int i = 0; i < 40; ++i) a.time_step(0.0, true);
+    for (int i = 0; i < 39; ++i) b.time_step(0.0, false);
+    // Unpublished: the state still holds the start (the engine works from its own records), and
+    // storing histories now is refused rather than writing stale positions.
+    CHECK(largest_difference(last_only.particles.x_m, x0) == 0.0);
+    CHECK_THROWS_WITH(b.store_histories(), Catch::Contains("did not publish"));
+    b.time_step(0.0, true);
+    a.store_histories();
+    b.store_histories();
+  }
+  omp_set_num_threads(threads_before);
+  // The same bits as publishing every step.
+  CHECK(every.particles.x_m == last_only.particles.x_m);
+  CHECK(every.particles.v_m_s == last_only.particles.v_m_s);
+  CHECK(every.particles.omega_rad_s == last_only.particles.omega_rad_s);
+  CHECK(every.particles.force_N == last_only.particles.force_N);
+  CHECK(every.particles.torque_N_m == last_only.particles.torque_N_m);
+  CHECK(every.pair_history.xi_m == last_only.pair_history.xi_m);
+  CHECK(largest_difference(every.particles.x_m, x0) > 0.0);
+}

@@ -42,12 +42,17 @@ class Engine {
   Engine& operator=(const Engine&) = delete;
 
   // Advances one time step; the blade moves to `blade_angle_after_rad` during it. Blade contact
-  // tallies go to state.tally, blade torque of this step to last_blade_torque_N_m(). Between
-  // steps the state holds the end-of-step values and may be read, but not changed: the engine
-  // may have started the next step from them.
-  void time_step(double blade_angle_after_rad);
+  // tallies go to state.tally, blade torque of this step to last_blade_torque_N_m(). After a
+  // step with publish_state true the state holds the end-of-step particles (positions,
+  // velocities, forces) and may be read, but not changed: the engine may have started the next
+  // step from them. With publish_state false the engine may leave the state's particle arrays
+  // at an earlier step's values (the sphere engine in the full bowl then skips five stores per
+  // particle); the results of later steps are the same bits either way, so a loop publishes
+  // only its last step, before the state is read or the histories stored.
+  void time_step(double blade_angle_after_rad, bool publish_state = true);
 
-  // Writes the contact histories back into state.pair_history / state.wall_history.
+  // Writes the contact histories back into state.pair_history / state.wall_history. The last
+  // step must have published the state (throws otherwise).
   void store_histories() const;
 
   double last_blade_torque_N_m() const;
