@@ -120,7 +120,16 @@ int feature_vertices(const MatrixX3i& F, const SuperquadricMeshContact& c, int o
   return 1;
 }
 
-// The feature's vertices are extreme along n for the mesh around them (FeatureMask::genuine).
+// A vertex is genuine at n if it is extreme along n for the mesh around it (FeatureMask::genuine:
+// n lies in the vertex's normal cone). An edge is genuine at every normal the triangle search
+// gives it: those lie in its normal cone (MeshAdjacency::edge_cone_rad), between the normals of
+// its two triangles, and its support point lies on it (0 <= t <= 1), as a sphere's closest point
+// on an edge is genuine when the triangle across it is not closer (BladeGrid::find). Its
+// vertices need not be extreme: on a ridge that is worn deeper in one place than on either side
+// (concave along its length, convex across it), every ridge vertex is a saddle, extreme along no
+// normal, and requiring it lost the whole ridge: mini-sq window 2 particles straddling the worn
+// leading-top ridge near the tip sank 0.4-1 mm into it with no contact at all (the faces'
+// support points project beyond the ridge, off every triangle), then were thrown out.
 struct GenuineContext {
   const MatrixX3d* V;
   const MatrixX3i* F;
@@ -130,11 +139,6 @@ struct GenuineContext {
 bool feature_is_genuine(const void* context, TriangleFeature feature, const Vec3& n) {
   const auto& g = *static_cast<const GenuineContext*>(context);
   const int fk = static_cast<int>(feature);
-  if (fk >= static_cast<int>(TriangleFeature::edge_ab) && fk <= static_cast<int>(TriangleFeature::edge_ca)) {
-    const int k = fk - static_cast<int>(TriangleFeature::edge_ab);
-    return extreme_at(*g.V, *g.F, *g.adj, g.vi[k], n) &&
-           extreme_at(*g.V, *g.F, *g.adj, g.vi[(k + 1) % 3], n);
-  }
   if (fk >= static_cast<int>(TriangleFeature::vertex_a))
     return extreme_at(*g.V, *g.F, *g.adj, g.vi[fk - static_cast<int>(TriangleFeature::vertex_a)], n);
   return true;
