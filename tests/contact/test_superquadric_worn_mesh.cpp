@@ -9,6 +9,7 @@
 
 #include "superquadric_fixtures.hpp"
 #include "wearstep/contact/superquadric_mesh.hpp"
+#include "wearstep/geometry/blade_mesh.hpp"
 #include "wearstep/geometry/closest_point.hpp"
 #include "worn_ridge_case.hpp"
 
@@ -108,4 +109,45 @@ TEST_CASE("a particle straddling a worn ridge that dips along its length touches
   CHECK(c.normal.y() > 0.9);
   CHECK(c.normal.z() > 0.0);
   CHECK(std::abs(c.normal.x()) < 0.01);
+}
+
+TEST_CASE("a blade corner deep in a particle is found by the vertex search started from the triangle's normal",
+          "[superquadric]") {
+  // A vertex deep in a particle has several least depths; the point-depth search started from
+  // the centre's direction can return one outside the vertex's normals (a way out sideways) and
+  // the vertex was dropped. The search then runs again from the triangle's normal. Here the
+  // mini-sq blade's tip corner, 254 um into a blocky particle: without the second search no
+  // contact is found at all. Reference: the blade is a convex box, so the depth is the least of
+  // H_A(-n) + H_box(n) over directions n, here by a scan of 400,000 directions.
+  const TriangleMesh mesh = build_blade_mesh(0.02, 0.002, 0.007, 0.0001, 0.0005);
+  const MeshAdjacency adj = build_mesh_adjacency(mesh.V_m, mesh.F);
+  const SuperQuadric s{0.00069802188143750724, 0.00053143471158580244, 0.00044679858594986029, 5.0268948806024696};
+  const Vec3 x(0.010118932521923486, 0.0014507451540808304, 0.0072324939373035243);
+  const Quat q(-0.21989697626790436, -0.79161616838705118, 0.33228948020813304, 0.46322010224022586);
+  const Vec3 lo(-0.01, -0.001, 0.0001), hi(0.01, 0.001, 0.0071);
+  const sq_test::Mat3 R = q.toRotationMatrix();
+  double depth = std::numeric_limits<double>::infinity();
+  Vec3 n_ref = Vec3::Zero();
+  const int directions = 400000;
+  const double golden = pi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < directions; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / directions, r = std::sqrt(1.0 - z * z), th = golden * i;
+    const Vec3 n(r * std::cos(th), r * std::sin(th), z);
+    double h_box = 0.0;
+    for (int k = 0; k < 3; ++k) h_box += n[k] > 0.0 ? n[k] * hi[k] : n[k] * lo[k];
+    const double f = superquadric_support(s, R.transpose() * (-n)) - n.dot(x) + h_box;
+    if (f < depth) {
+      depth = f;
+      n_ref = n;
+    }
+  }
+  REQUIRE(depth > 2e-4);
+  SuperquadricMeshContact out[16];
+  const int n = superquadric_mesh_contacts(s, x, q, mesh.V_m, mesh.F, adj, nullptr, 0, out, 16);
+  REQUIRE(n == 1);
+  const int f = static_cast<int>(out[0].feature);
+  CHECK(f >= static_cast<int>(TriangleFeature::vertex_a));
+  CHECK(out[0].contact.overlap_m <= depth);  // (the scan lands above the least value)
+  CHECK(out[0].contact.overlap_m > depth * (1.0 - 1e-4));
+  CHECK((out[0].contact.normal - n_ref).norm() < 0.01);
 }

@@ -41,13 +41,15 @@ struct SuperquadricMeshContact {
 //     and plane come within the particle's bounding radius gives superquadric_triangle_contact,
 //     except that edges between coplanar triangles and vertices inside a flat region are not
 //     searched (a contact there is never genuine: it is a neighbour's face contact).
-//  2. A feature counts only if it is genuine, extreme for the mesh around it along its normal:
-//     no vertex w of a triangle sharing a vertex of the feature lies further along the normal,
-//     n . (w - v) <= 1e-3 |w - v| (a slope of 0.06 degrees: a worn mesh is wavy, its ridges a few
-//     1e-4 off straight, and a tolerance of 1e-7 lost the contacts on them). An edge is searched
-//     over its normal cone only (MeshAdjacency::edge_cone_rad), so the fake edge between
-//     coplanar triangles, whose cone is empty, is never a candidate. Each triangle reports the
-//     least overlap among its genuine features (not its least overlap, if that is genuine).
+//  2. A feature counts only if it is genuine. An edge is searched over its normal cone only
+//     (MeshAdjacency::edge_cone_rad), so the fake edge between coplanar triangles, whose cone is
+//     empty, is never a candidate, and an edge contact (inside the cone, its support point on the
+//     segment) is genuine, as a sphere's closest point on an edge is (its vertices need not be
+//     extreme: on a ridge worn deeper in one place than on either side they are saddles). A
+//     vertex is genuine where it is extreme for the mesh around it along the normal: no vertex w
+//     of a triangle around it lies further along n, n . (w - v) <= 1e-3 |w - v| (a slope of
+//     0.06 degrees: a worn mesh is wavy). Each triangle reports the least overlap among its
+//     genuine features (not its least overlap, if that is genuine).
 //  3. Genuine candidates whose normals agree within 1e-6 rad and that either lie within 1e-6 of
 //     the bounding radius of each other or have features sharing a mesh vertex (a vertex on the
 //     edge that carries the contact) are merged. The same mesh feature seen from several
