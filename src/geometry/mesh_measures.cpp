@@ -59,10 +59,7 @@ Vec3 triangle_centroid_m(const MatrixX3d& X, const MatrixX3i& F, Eigen::Index f)
 double min_triangle_quality(const MatrixX3d& V, const MatrixX3i& F) {
   double q_min = F.rows() > 0 ? infinity : 0.0;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const Vec3 p = row(V, F(f, 0)), q = row(V, F(f, 1)), r = row(V, F(f, 2));
-    const double sum2 = (q - p).squaredNorm() + (r - q).squaredNorm() + (p - r).squaredNorm();
-    const double area = 0.5 * (q - p).cross(r - p).norm();
-    q_min = std::min(q_min, sum2 > 0.0 ? 4.0 * std::sqrt(3.0) * area / sum2 : 0.0);
+    q_min = std::min(q_min, triangle_quality(row(V, F(f, 0)), row(V, F(f, 1)), row(V, F(f, 2))));
   }
   return q_min;
 }

@@ -118,11 +118,11 @@ std::vector<std::array<std::int32_t, 2>> remesh_candidates(const MatrixX3d& V, c
     const Vec3 a = row(V, e[0]), b = row(V, e[1]);
     const Vec3 d = b - a, d_next = d + (U.row(e[1]) - U.row(e[0])).transpose();
     const double length = d.norm(), length0 = (row(V0, e[1]) - row(V0, e[0])).norm();
-    if (!(d_next.dot(d) > 0.0 && length >= 0.05 * length0) && !((a - c).norm() <= radius && (b - c).norm() <= radius)) {
-      ranked.emplace_back(0, length, e);
+    const bool in_disc = (a - c).norm() <= radius && (b - c).norm() <= radius;
+    if (!in_disc) {
+      if (!(d_next.dot(d) > 0.0 && length >= 0.05 * length0)) ranked.emplace_back(0, length, e);
       continue;
     }
-    if (!((a - c).norm() <= radius && (b - c).norm() <= radius)) continue;
     if (d_next.dot(d) < 0.5 * d.squaredNorm())
       ranked.emplace_back(0, length, e);
     else if (length < compression * length0)

@@ -14,27 +14,12 @@
 
 namespace wearstep {
 
+using wear_detail::area_vector;
 using wear_detail::check_indices;
+using wear_detail::cos_between;
+using wear_detail::edge_key;
 
 namespace {
-
-std::uint64_t edge_key(std::int32_t a, std::int32_t b) {
-  const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
-  return (lo << 32) | hi;
-}
-
-double quality(const Vec3& p, const Vec3& q, const Vec3& r) {
-  const double sum2 = (q - p).squaredNorm() + (r - q).squaredNorm() + (p - r).squaredNorm();
-  const double area = 0.5 * (q - p).cross(r - p).norm();
-  return sum2 > 0.0 ? 4.0 * std::sqrt(3.0) * area / sum2 : 0.0;
-}
-
-Vec3 area_vector(const Vec3& p, const Vec3& q, const Vec3& r) { return 0.5 * (q - p).cross(r - p); }
-
-double cos_between(const Vec3& u, const Vec3& v) {
-  const double n = u.norm() * v.norm();
-  return n > 0.0 ? u.dot(v) / n : -1.0;
-}
 
 using Tri = std::array<std::int32_t, 3>;
 
@@ -221,7 +206,7 @@ class Collapser {
     double q_before = std::numeric_limits<double>::infinity();
     for (const std::int32_t t : changed) {
       const Tri& f = T_[static_cast<std::size_t>(t)];
-      q_before = std::min(q_before, quality(old(f[0]), old(f[1]), old(f[2])));
+      q_before = std::min(q_before, triangle_quality(old(f[0]), old(f[1]), old(f[2])));
     }
     double q_after = std::numeric_limits<double>::infinity(), dvol = 0.0, area = 0.0;
     for (const std::int32_t t : changed) {
@@ -239,7 +224,7 @@ class Collapser {
       if (!(av.dot(av_old) > 0.0 && av.dot(av0) > 0.0 && cos_between(av0, av0_old) >= 1.0 - 1e-12 &&
             cos_between(av, av_old) >= cos_turn_ && av.norm() >= o_.min_area_fraction * av0.norm()))
         return false;
-      q_after = std::min(q_after, quality(p, q, s));
+      q_after = std::min(q_after, triangle_quality(p, q, s));
       dvol += (p.dot(q.cross(s)) - det_old) / 6.0;
       area += av.norm();
     }

@@ -19,32 +19,14 @@
 
 namespace wearstep {
 
+using wear_detail::area_vector;
 using wear_detail::check_indices;
+using wear_detail::cos_between;
+using wear_detail::edge_key;
 
 namespace {
 
 Vec3 row(const MatrixX3d& X, std::int32_t i) { return X.row(i).transpose(); }
-
-std::uint64_t edge_key(std::int32_t a, std::int32_t b) {
-  const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
-  return (lo << 32) | hi;
-}
-
-// min_triangle_quality's measure of one triangle.
-double quality(const Vec3& p, const Vec3& q, const Vec3& r) {
-  const double sum2 = (q - p).squaredNorm() + (r - q).squaredNorm() + (p - r).squaredNorm();
-  const double area = 0.5 * (q - p).cross(r - p).norm();
-  return sum2 > 0.0 ? 4.0 * std::sqrt(3.0) * area / sum2 : 0.0;
-}
-
-Vec3 area_vector(const Vec3& p, const Vec3& q, const Vec3& r) { return 0.5 * (q - p).cross(r - p); }
-
-// Cosine of the angle between two vectors (-1 when either is zero, so a collapsed triangle fails
-// every "within an angle" test).
-double cos_between(const Vec3& u, const Vec3& v) {
-  const double n = u.norm() * v.norm();
-  return n > 0.0 ? u.dot(v) / n : -1.0;
-}
 
 // Union-find over triangle indices, for the groups of flipped triangles.
 struct Groups {
@@ -145,7 +127,7 @@ class Improver {
 
   Vec3 x(std::int32_t i) const { return row(X_, i); }
   Vec3 x0(std::int32_t i) const { return row(X0_, i); }
-  double tri_quality(Eigen::Index t) const { return quality(x(F_(t, 0)), x(F_(t, 1)), x(F_(t, 2))); }
+  double tri_quality(Eigen::Index t) const { return triangle_quality(x(F_(t, 0)), x(F_(t, 1)), x(F_(t, 2))); }
 
   void build_edges() {
     edges_.clear();
@@ -231,8 +213,8 @@ class Improver {
           cos_between(p0, o1) >= cos_flip_ && cos_between(p1, o0) >= cos_flip_))
       return false;
     if (!(m0.norm() >= o_.min_area_fraction * p0.norm() && m1.norm() >= o_.min_area_fraction * p1.norm())) return false;
-    const double q_old = std::min(quality(x(a), x(b), x(c)), quality(x(b), x(a), x(d)));
-    const double q_new = std::min(quality(x(a), x(d), x(c)), quality(x(d), x(b), x(c)));
+    const double q_old = std::min(triangle_quality(x(a), x(b), x(c)), triangle_quality(x(b), x(a), x(d)));
+    const double q_new = std::min(triangle_quality(x(a), x(d), x(c)), triangle_quality(x(d), x(b), x(c)));
     if (!(q_new > q_old + 1e-9)) return false;
 
     F_.row(t0) << a, d, c;

@@ -2,6 +2,7 @@
 // Measures of a triangle mesh given as V/F (core/types.hpp): enclosed volume, triangle areas,
 // area vectors and centroids, the shape quality of its triangles, the smallest altitude around
 // each vertex, and its thinnest part.
+#include <cmath>
 #include <vector>
 
 #include "wearstep/core/types.hpp"
@@ -27,8 +28,15 @@ std::vector<Vec3> area_vectors_m2(const MatrixX3d& V, const MatrixX3i& F);
 // Centroid of triangle f (not checked).
 Vec3 triangle_centroid_m(const MatrixX3d& V, const MatrixX3i& F, Eigen::Index f);
 
-// Smallest 4 sqrt(3) A / (l0^2 + l1^2 + l2^2) over the triangles: 1 equilateral, 0 degenerate,
-// sqrt(3)/2 for the right isosceles triangles of build_blade_mesh.
+// Shape quality 4 sqrt(3) A / (l0^2 + l1^2 + l2^2) of the triangle (p, q, r): 1 equilateral, 0
+// degenerate, sqrt(3)/2 for the right isosceles triangles of build_blade_mesh.
+inline double triangle_quality(const Vec3& p, const Vec3& q, const Vec3& r) {
+  const double sum2 = (q - p).squaredNorm() + (r - q).squaredNorm() + (p - r).squaredNorm();
+  const double area = 0.5 * (q - p).cross(r - p).norm();
+  return sum2 > 0.0 ? 4.0 * std::sqrt(3.0) * area / sum2 : 0.0;
+}
+
+// Smallest triangle_quality over the triangles.
 double min_triangle_quality(const MatrixX3d& V, const MatrixX3i& F);
 
 // Per vertex, the smallest altitude (2 area / longest edge) of the triangles around it: the
