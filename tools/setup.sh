@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake libeigen3-dev libhdf5-dev libboost-program-options-dev
           libcgal-dev libgmp-dev libmpfr-dev zlib1g-dev catch2 hdf5-tools
           python3-h5py python3-matplotlib python3-numpy snakemake
-          python3-meshio paraview python3-paraview)
+          python3-meshio paraview python3-paraview libsleef-dev)
 # The export tests' readers: meshio, ParaView's pvpython and VTK's Python module. Debian 12's
 # python3-paraview ships both pvpython and the `vtk` module (VTK 9.2) and conflicts with
 # python3-vtk9, so it stands for both; installing python3-vtk9 would remove pvpython.
