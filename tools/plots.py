@@ -601,6 +601,17 @@ def find_checkpoints(items):
     return cps
 
 
+def bed_turn_fraction(c):
+    """Mean over the particles of their angular speed about the bowl axis, v_theta / r, as a
+    fraction of the blade's (1: the bed turns with the blade as one body)."""
+    x, v = c.x, c.v
+    r2 = x[:, 0] ** 2 + x[:, 1] ** 2
+    keep = r2 > 0.0
+    w = (x[keep, 0] * v[keep, 1] - x[keep, 1] * v[keep, 0]) / r2[keep]
+    blade = c.case_float("blade", "rpm") * 2.0 * np.pi / 60.0
+    return float(w.mean() / blade)
+
+
 def lifespan_figure(cps):
     last = max(cps, key=lambda c: c.step)
     h = last.history
@@ -610,7 +621,7 @@ def lifespan_figure(cps):
     step = h["step"]
     lost = h["volume_lost_m3"] * 1e9  # mm^3
     s0 = np.concatenate([[0], step])  # at step 0 nothing is lost yet
-    fig, axes = plt.subplots(3, 1, figsize=(8, 10), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(4, 1, figsize=(8, 12.5), sharex=True, constrained_layout=True)
     ax = axes[0]
     ax.set_gid("volume")
     ax.bar(step, lost, width=0.6, color="C0", alpha=0.45, label="lost in the step")
@@ -653,6 +664,27 @@ def lifespan_figure(cps):
                  (f"; change first to last window: {change:+.3g}%" if change is not None else ""),
                  fontsize=9)
     ax.set_ylabel(f"blade power (window mean) [{unit}]")
+    # How the bed moves: a bed that turns with the blade as one body rubs the blade little, so
+    # the shear tally (what wears it) can fall while the blade's power stays.
+    ax = axes[3]
+    ax.set_gid("flow")
+    if ends:
+        st = [c.step for c in ends]
+        ax.plot(st, [bed_turn_fraction(c) for c in ends], "o-", color="C4",
+                label="bed's mean angular speed / blade's (at the window's end)")
+        ax.set_ylim(0.0, 1.15)
+        ax.set_ylabel("bed turn / blade turn [-]")
+        ax.legend(loc="lower left", fontsize=7)
+        tw = ax.twinx()
+        tw.set_gid("shear")
+        tw.plot(st, [c.tally["shear_energy_J"].sum() / (c.members * c.steps_total * c.dt) * 1e3
+                     for c in ends], "^:", color="C5", label="blade shear power, window tally")
+        tw.set_ylim(bottom=0.0, top=1.15 * tw.get_ylim()[1])
+        tw.set_ylabel("blade shear power (tally) [mW]")
+        tw.legend(loc="lower right", fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no checkpoint at a window's end given", ha="center", va="center",
+                transform=ax.transAxes)
     ax.set_xlabel("step index [wear windows]")
     for a in axes:
         a.grid(True, alpha=0.3)
@@ -741,13 +773,16 @@ def build_parser():
     out(sp)
     sp.set_defaults(func=cmd_flow)
 
-    sp = sub.add_parser("lifespan", help="volume lost, largest depth, blade power per step",
+    sp = sub.add_parser("lifespan", help="volume lost, largest depth, blade power, bed turn per step",
                         description="Per-step volume lost (and cumulative), the largest "
                         "cumulative vertex depth (and the largest triangle wear depth W_E of each "
                         "step, from the window-end checkpoints given) and window-mean blade power "
                         "(axis from zero, relative change stated) from /wear/history of the "
-                        "latest checkpoint given (it holds the whole history). A directory "
-                        "stands for its *.h5 checkpoints.")
+                        "latest checkpoint given (it holds the whole history); below them the "
+                        "bed's mean angular speed as a fraction of the blade's and the blade "
+                        "shear power of each window's tally, from the window-end checkpoints "
+                        "(a bed that turns with the blade as one body wears it little). A "
+                        "directory stands for its *.h5 checkpoints.")
     sp.add_argument("inputs", nargs="+", metavar="DIR_OR_FILE")
     out(sp)
     sp.set_defaults(func=cmd_lifespan)

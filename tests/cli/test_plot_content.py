@@ -101,6 +101,18 @@ check(any("vertex depth" in lab for lab in labels) and any("W_E" in lab for lab 
       "lifespan: vertex depth and triangle W_E are two named lines")
 we = [line for line in axis(fig, "depth").get_lines() if "W_E of the step" in line.get_label()][0]
 check(np.isclose(we.get_ydata()[-1], last.last_depth.max() * 1e3), "lifespan: W_E of the last step from its checkpoint")
+# lifespan: the bed's turn against the blade's, and the tally's shear power, from the window ends.
+flow = [line for line in axis(fig, "flow").get_lines() if "angular speed" in line.get_label()][0]
+phi = np.arctan2(last.x[:, 1], last.x[:, 0])
+rho = np.hypot(last.x[:, 0], last.x[:, 1])
+v_theta = -np.sin(phi) * last.v[:, 0] + np.cos(phi) * last.v[:, 1]
+blade_rad_s = float(last.case["blade"]["rpm"]) * np.pi / 30.0
+check(np.isclose(flow.get_ydata()[-1], np.mean(v_theta / rho) / blade_rad_s, rtol=1e-9),
+      f"lifespan: bed turn / blade turn of the last step ({flow.get_ydata()[-1]:.4f}) from its particles")
+shear = axis(fig, "shear").get_lines()[0]
+window_s = last.steps_total * last.dt * last.members
+check(np.isclose(shear.get_ydata()[-1], last.tally["shear_energy_J"].sum() / window_s * 1e3, rtol=1e-12),
+      "lifespan: shear power of the last step from its tally")
 
 print(f"{len(failures)} failed")
 sys.exit(1 if failures else 0)
