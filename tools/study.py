@@ -150,6 +150,20 @@ PLANS = {
             ("half bowl, dt", "half, t_c/10", {"bowl.symmetry": "half", "time.steps_per_collision": "10"}, None),
         ],
     },
+    # The time step with super-quadrics on case 3's half bowl (a bed made by init in the half
+    # bowl, as the benchmark's start: settled 0.15 s, 0.13 s of it as bounding spheres, then 0.12
+    # revolution), 0.1-revolution windows, two seeds for the floor.
+    "case3-sq-half": {
+        "case": "cases/case3.ini",
+        "base_init": ["bowl.symmetry=half", "time.settle_s=0.15", "time.proxy_settle_s=0.13",
+                      "time.warmup_revolutions=0.12"],
+        "ref_edge_m": 0.0005,
+        "reference": {"time.window_revolutions": "0.1", "time.steps_per_collision": "20"},
+        "seeds": [1, 2],
+        "runs": [
+            ("dt", "t_c/10", {"time.steps_per_collision": "10"}, None),
+        ],
+    },
     # A smoke test of the tool itself (the `study` CTest entry): seconds, not evidence.
     "tiny": {
         "case": "tests/cases/tiny.ini",

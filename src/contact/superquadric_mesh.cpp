@@ -170,7 +170,8 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
     throw Error("super-quadric mesh contact: the mesh adjacency was built for another mesh");
   const double r_bound = superquadric_bounding_radius_m(A);
   const Mat3 R = q.normalized().toRotationMatrix();
-  TriangleShortcuts shortcuts{superquadric_support_bound(A)};
+  TriangleShortcuts shortcuts;
+  shortcuts.bound = superquadric_support_bound(A);
   const int n_tri = candidates ? n_candidates : static_cast<int>(F.rows());
   int n_out = 0;
   for (int ci = 0; ci < n_tri; ++ci) {

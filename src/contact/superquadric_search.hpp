@@ -187,6 +187,20 @@ struct TriangleShortcuts {
   bool face_cached = false;  // the last face query: direction (particle frame of the call) and value
   Vec3 face_u = Vec3::Zero();
   double face_h = 0.0;
+  // Directions n that separated the particle from an earlier triangle of the call, with h, the
+  // particle's support along -n (or a bound above it): a triangle with h + max_k n . v_k < 0 is
+  // apart too, at three dot products (neighbouring triangles mostly share their separating
+  // directions). The newest replaces the oldest.
+  static constexpr int max_separating = 4;
+  int n_separating = 0, next_separating = 0;
+  Vec3 separating_n[max_separating];
+  double separating_h[max_separating];
+  void add_separating(const Vec3& n, double h) {
+    separating_n[next_separating] = n;
+    separating_h[next_separating] = h;
+    next_separating = (next_separating + 1) % max_separating;
+    n_separating = std::min(n_separating + 1, max_separating);
+  }
 };
 
 // The unit direction in a triangle's plane (normal N) across its edge p0 p1, away from the

@@ -90,7 +90,10 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     shortcuts->face_u = -N;
     shortcuts->face_h = h_face;
   }
-  if (!(f_face > 0.0)) return best;  // the particle lies wholly in front of the plane
+  if (!(f_face > 0.0)) {  // the particle lies wholly in front of the plane
+    if (shortcuts) shortcuts->add_separating(N, h_face);
+    return best;
+  }
   {
     bool inside = true;
     for (int k = 0; k < 3; ++k) {
@@ -108,6 +111,14 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     }
   }
 
+  // Apart along a direction that separated an earlier triangle of the call from the particle.
+  if (shortcuts) {
+    const double margin = 1e-9 * r_bound;
+    for (int i = 0; i < shortcuts->n_separating; ++i) {
+      const Vec3& n = shortcuts->separating_n[i];
+      if (shortcuts->separating_h[i] + std::max({n.dot(v[0]), n.dot(v[1]), n.dot(v[2])}) < -margin) return best;
+    }
+  }
   // Edges the search below visits, apart at a direction of their scan (TriangleShortcuts): first
   // the bound at the scan's inner directions of every such edge, then exact values at the scan's
   // directions, the ones the bound ranks first first. Those values are the scan's own (same
@@ -131,7 +142,10 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       for (int j = 1; j <= edge_scan_points; ++j) {
         const Vec3 n = sd.cos[j] * N + sd.sin[j] * u_edge[k];
         f_bound[k][j] = superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-n)) + n.dot(v[k]);
-        if (f_bound[k][j] < -margin) return best;
+        if (f_bound[k][j] < -margin) {
+          shortcuts->add_separating(n, f_bound[k][j] - n.dot(v[k]));
+          return best;
+        }
       }
     }
     for (int k = 0; k < 3; ++k) {
@@ -141,7 +155,11 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       std::sort(order, order + edge_scan_points, [&](int i, int j) { return f_bound[k][i] < f_bound[k][j]; });
       for (const int j : order) {
         scan[k][j] = edge_f(bA, N, u_edge[k], v[k], edge_scan_angle(j));
-        if (scan[k][j] < -margin) return best;
+        if (scan[k][j] < -margin) {
+          const Vec3 n = sd.cos[j] * N + sd.sin[j] * u_edge[k];
+          shortcuts->add_separating(n, scan[k][j] - n.dot(v[k]));
+          return best;
+        }
       }
       scan[k][0] = h_face + N.dot(v[k]);  // (theta = 0: the face query's direction, exactly)
       scanned[k] = true;
@@ -150,9 +168,15 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
 
   double f_best = std::numeric_limits<double>::infinity();
   Vec3 n_best = N, p_best = Vec3::Zero();
-  // Edges: normals n(theta) = cos theta N + sin theta u across the edge, theta in [0, pi].
-  for (int k = 0; k < 3; ++k) {
-    if (!eligible[k]) continue;  // masked, or the segment misses the bounding sphere
+  // Edges: normals n(theta) = cos theta N + sin theta u across the edge, theta in [0, pi]. The
+  // search over the whole half circle either finds a direction that separates the particle from
+  // the triangle (then the triangle has no contact at all) or the edge's least overlap, which
+  // counts only inside the edge's normal cone. An edge with no cone (concave, or flat) can only
+  // separate; that matters only where another feature of the triangle would touch, so those
+  // edges are searched after the vertices, and only then (the result is the same: separated, or
+  // the other features' contact).
+  // Returns false where the edge separates the two (best then says so).
+  auto search_edge = [&](int k) {
     const Vec3& p0 = v[k];
     const Vec3& p1 = v[(k + 1) % 3];
     const Vec3 e = p1 - p0;
@@ -184,31 +208,43 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       // The least overlap lies beyond the edge's normal cone, where the mesh's support is another
       // feature: the edge's own is the least over its cone (none for a concave or flat edge; one
       // at the cone's end is the other face's).
-      if (!(cone > 1e-8)) continue;
+      if (!(cone > 1e-8)) return true;
       th = scan_newton_minimise(f_edge, f_edge3, 0.0, cone, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined);
-      if (fe > 0.0 && th > cone - 1e-8) continue;
+      if (fe > 0.0 && th > cone - 1e-8) return true;
     }
     if (!(fe > 0.0)) {
       // The edge is the triangle's support along n(theta), so f < 0 there separates the two.
+      best = ShapeContact{};
       best.overlap_m = fe;
       best.normal = std::cos(th) * N + std::sin(th) * u;
       best.warm_start = WarmStart{R.transpose() * best.normal, WarmStartFrame::body_a};
       feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::edge_ab) + k);
-      return best;
+      if (shortcuts) shortcuts->add_separating(best.normal, fe - best.normal.dot(p0));
+      return false;
     }
     // A minimum at theta = 0 or pi is the front or back face's, not the edge's.
-    if (th < 1e-8 || th > pi - 1e-8 || fe >= f_best) continue;
+    if (th < 1e-8 || th > pi - 1e-8 || fe >= f_best) return true;
     const Vec3 n = std::cos(th) * N + std::sin(th) * u;
     Vec3 p = s_last;  // where Newton converged, its last evaluation was at th
     if (!refined) body_support(bA, -n, p);
     const double t = (p - p0).dot(e) / e2;
-    if (t < 0.0 || t > 1.0) continue;  // the minimum belongs to a vertex
+    if (t < 0.0 || t > 1.0) return true;  // the minimum belongs to a vertex
     const auto edge_feature = static_cast<TriangleFeature>(static_cast<int>(TriangleFeature::edge_ab) + k);
-    if (mask.genuine && !mask.genuine(mask.context, edge_feature, n)) continue;
+    if (mask.genuine && !mask.genuine(mask.context, edge_feature, n)) return true;
     f_best = fe;
     n_best = n;
     p_best = p;
     feature = edge_feature;
+    return true;
+  };
+  bool deferred[3] = {false, false, false};
+  for (int k = 0; k < 3; ++k) {
+    if (!eligible[k]) continue;  // masked, or the segment misses the bounding sphere
+    if (!(mask.edge_cone_rad[k] > 1e-8)) {
+      deferred[k] = true;
+      continue;
+    }
+    if (!search_edge(k)) return best;
   }
   // Vertices inside the particle: their depth (pair method with B a point).
   for (int k = 0; k < 3; ++k) {
@@ -251,6 +287,10 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     best.residual = cv.residual;
   }
   if (std::isfinite(f_best)) {
+    const TriangleFeature found = feature;
+    for (int k = 0; k < 3; ++k)
+      if (deferred[k] && !search_edge(k)) return best;
+    feature = found;
     best.touching = true;
     best.overlap_m = f_best;
     best.normal = n_best;

@@ -351,9 +351,10 @@ TEST_CASE("triangle shortcuts never reject a triangle the full search finds touc
     const double r_bound = superquadric_bounding_radius_m(s);
     const Mat3 Rm = random_quat(rng).normalized().toRotationMatrix();
     const Vec3 x(uniform(rng, -1.0, 1.0), uniform(rng, -1.0, 1.0), uniform(rng, -0.3, 0.9));
-    sq_detail::TriangleShortcuts shortcuts{superquadric_support_bound(s)};
-    sq_detail::TriangleShortcuts broken{SupportBound{0.5 * superquadric_support_bound(s).ellipsoid,
-                                                     0.5 * superquadric_support_bound(s).octahedron}};
+    sq_detail::TriangleShortcuts shortcuts, broken;
+    shortcuts.bound = superquadric_support_bound(s);
+    broken.bound = SupportBound{0.5 * superquadric_support_bound(s).ellipsoid,
+                                0.5 * superquadric_support_bound(s).octahedron};
     for (int t = 0; t < 6; ++t) {
       // Triangles of about the particle's size in and near the plane z = 0.
       Vec3 v[3];
