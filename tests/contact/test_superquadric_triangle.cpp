@@ -442,3 +442,57 @@ TEST_CASE("a worn ridge's contact survives a neighbour vertex a fraction of a mi
   CHECK(std::abs(out[0].contact.overlap_m - 5e-6) < 2e-7);
   CHECK((out[0].contact.normal - normal_straight).norm() < 1e-3);
 }
+
+TEST_CASE("an edge with no normal cone still separates the particle from its triangle", "[superquadric]") {
+  // Edges with no cone (concave or flat) never carry a contact, so the search visits them last,
+  // only where another feature would touch: there their search may still find the direction
+  // that separates the particle from the triangle. Two particles apart from a triangle, found in
+  // a random search, where another edge reports a deep contact unless the cone-less edge is
+  // searched; the separation is confirmed by a scan of 200,000 directions.
+  struct Case {
+    SuperQuadric s;
+    Quat q;
+    Vec3 x, v[3];
+    double cone[3];
+  };
+  const Case cases[2] = {
+      {{0.75808454587977681, 0.33306098367958387, 0.60206635783505025, 3.7196254279604597},
+       Quat(0.7422671240138331, -0.41047491272997788, 0.5175167041631894, -0.11281100806047192),
+       Vec3(0.46681189711609816, 0.6764848535463055, -0.28052049352718783),
+       {Vec3(0.57287673336871769, 0.10495386670470896, 0.0), Vec3(-0.11194988485258962, 0.38293520401671571, 0.0),
+        Vec3(-0.57924471914995412, -0.57290702983441455, 0.0)},
+       {0.0, 0.0, 1.3043180104955687}},
+      {{0.52647067315505047, 0.59907352613579823, 0.30486586431125012, 4.4321819144783383},
+       Quat(0.61828609491577213, 0.18560682519275973, 0.27400317711463212, 0.71287773861073589),
+       Vec3(-0.62867900804245347, 0.3501780370400327, -0.25588852272074031),
+       {Vec3(0.59808020054743527, -0.075472189267858272, 0.0), Vec3(-0.38544924109381717, 0.49176992386117924, 0.0),
+        Vec3(-0.22917644669068407, -0.27269916795207316, 0.0)},
+       {0.5387542317504318, 0.0, 0.3408883635088294}},
+  };
+  for (const Case& c : cases) {
+    const Mat3 R = c.q.normalized().toRotationMatrix();
+    const double r_bound = superquadric_bounding_radius_m(c.s);
+    // Apart: some direction n has the triangle's support below the particle's, h(-n) + max n . v < 0.
+    double least = std::numeric_limits<double>::infinity();
+    const int n_dir = 200000;
+    for (int i = 0; i < n_dir; ++i) {
+      const double z = 1.0 - 2.0 * (i + 0.5) / n_dir, rho = std::sqrt(1.0 - z * z);
+      const double phi = i * pi * (3.0 - std::sqrt(5.0));
+      const Vec3 n(rho * std::cos(phi), rho * std::sin(phi), z);
+      double vmax = -std::numeric_limits<double>::infinity();
+      for (const Vec3& v : c.v) vmax = std::max(vmax, n.dot(v - c.x));
+      least = std::min(least, superquadric_support(c.s, R.transpose() * (-n)) + vmax);
+    }
+    INFO("least support difference over the scan " << least);
+    REQUIRE(least < -1e-3 * r_bound);
+    sq_detail::FeatureMask mask, without;
+    for (int k = 0; k < 3; ++k) {
+      mask.edge_cone_rad[k] = without.edge_cone_rad[k] = c.cone[k];
+      without.edge[k] = c.cone[k] > 0.0;  // the cone-less edges left out
+    }
+    TriangleFeature f;
+    CHECK_FALSE(sq_detail::triangle_contact(c.s, c.x, R, r_bound, c.v[0], c.v[1], c.v[2], {}, mask, f).touching);
+    // Without them another edge reports a contact: the cone-less edge is what separates the two.
+    CHECK(sq_detail::triangle_contact(c.s, c.x, R, r_bound, c.v[0], c.v[1], c.v[2], {}, without, f).touching);
+  }
+}
