@@ -121,8 +121,9 @@ double ulp_apart(double a, double b) {
   return std::abs(a - b) / ulp;
 }
 
+// Best of 21 runs, in ns per pair query; printed against reference_ns (0: this is the reference).
 template <class F>
-void time_it(const char* name, F f, const std::vector<double>& r, double reference_ns) {
+double time_it(const char* name, F f, const std::vector<double>& r, double reference_ns) {
   double best = 1e30, sink = 0.0;
   for (int rep = 0; rep < 21; ++rep) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -133,6 +134,7 @@ void time_it(const char* name, F f, const std::vector<double>& r, double referen
   const double ns = best / static_cast<double>(r.size() / 4) * 1e9;
   std::printf("%-34s %7.1f ns per pair query   %5.2f of the C library   (checksum %.6e)\n", name, ns,
               reference_ns > 0.0 ? ns / reference_ns : 1.0, sink);
+  return ns;
 }
 
 }  // namespace
@@ -151,18 +153,7 @@ int main(int argc, char** argv) {
   const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 
   std::printf("support-pair powers, %ld pair queries, best of 21 runs, one thread\n", pairs);
-  double ref_ns = 0.0;
-  {
-    double best = 1e30, sink = 0.0;
-    for (int rep = 0; rep < 21; ++rep) {
-      const auto t0 = std::chrono::steady_clock::now();
-      sink += pairs_glibc(r);
-      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    }
-    ref_ns = best / static_cast<double>(pairs) * 1e9;
-    std::printf("%-34s %7.1f ns per pair query   %5.2f of the C library   (checksum %.6e)\n",
-                "C library log2/exp2 (the engine)", ref_ns, 1.0, sink);
-  }
+  const double ref_ns = time_it("C library log2/exp2 (the engine)", pairs_glibc, r, 0.0);
   time_it("SLEEF 2 lanes SSE2, 1.0 ulp", pairs_sse2<false>, r, ref_ns);
   time_it("SLEEF 2 lanes SSE2, 3.5 ulp", pairs_sse2<true>, r, ref_ns);
   if (avx2) {

@@ -109,6 +109,11 @@ class Checkpoint:
         self.case = parse_ini(self.case_text)
         self.name = self.case.get("case", {}).get("name", "?")
 
+    @property
+    def window_time_s(self):
+        """Simulated time the tally covers: the window so far, times the members pooled."""
+        return self.dt * max(self.steps_done, 0) * self.members
+
     def _get(self, name):
         if name not in self._f:
             raise PlotError(f"{self.path}: dataset {name} missing (not a complete wearstep checkpoint)")
@@ -400,7 +405,7 @@ def colour_scale(values, scale):
 
 def maps_figure(c, scale="log"):
     n, area = tri_normals_areas(c.V, c.F)
-    window_t = c.dt * max(c.steps_done, 0) * c.members
+    window_t = c.window_time_s
     t = c.tally
     touched = t["contact_time_s"] > 0
     if window_t <= 0:
@@ -677,8 +682,8 @@ def lifespan_figure(cps):
         ax.legend(loc="lower left", fontsize=7)
         tw = ax.twinx()
         tw.set_gid("shear")
-        tw.plot(st, [c.tally["shear_energy_J"].sum() / (c.members * c.steps_total * c.dt) * 1e3
-                     for c in ends], "^:", color="C5", label="blade shear power, window tally")
+        tw.plot(st, [c.tally["shear_energy_J"].sum() / c.window_time_s * 1e3 for c in ends], "^:",
+                color="C5", label="blade shear power, window tally")
         tw.set_ylim(bottom=0.0, top=1.15 * tw.get_ylim()[1])
         tw.set_ylabel("blade shear power (tally) [mW]")
         tw.legend(loc="lower right", fontsize=7)

@@ -127,9 +127,7 @@ int feature_vertices(const MatrixX3i& F, const SuperquadricMeshContact& c, int o
 // on an edge is genuine when the triangle across it is not closer (BladeGrid::find). Its
 // vertices need not be extreme: on a ridge that is worn deeper in one place than on either side
 // (concave along its length, convex across it), every ridge vertex is a saddle, extreme along no
-// normal, and requiring it lost the whole ridge: mini-sq window 2 particles straddling the worn
-// leading-top ridge near the tip sank 0.4-1 mm into it with no contact at all (the faces'
-// support points project beyond the ridge, off every triangle), then were thrown out.
+// normal, and requiring it would drop every contact with the ridge (docs/superquadric.md).
 struct GenuineContext {
   const MatrixX3d* V;
   const MatrixX3i* F;

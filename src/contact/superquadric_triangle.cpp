@@ -287,10 +287,9 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     best.residual = cv.residual;
   }
   if (std::isfinite(f_best)) {
-    const TriangleFeature found = feature;
+    // (A cone-less edge never carries the contact, so it leaves f_best and feature as they are.)
     for (int k = 0; k < 3; ++k)
       if (deferred[k] && !search_edge(k)) return best;
-    feature = found;
     best.touching = true;
     best.overlap_m = f_best;
     best.normal = n_best;
