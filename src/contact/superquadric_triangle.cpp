@@ -26,14 +26,17 @@ bool edge_in_reach(const Vec3& p0, const Vec3& p1, double r_bound) {
 
 // The edge function f(theta) = n . p0 - h(-n), n = cos theta N + sin theta u: the triangle's
 // support along n (its edge p0 p1) against the particle's.
-inline double edge_f(const Body& bA, const Vec3& N, const Vec3& u, const Vec3& p0, double th) {
-  const Vec3 n = std::cos(th) * N + std::sin(th) * u;
+inline double edge_f_along(const Body& bA, const Vec3& n, const Vec3& p0) {
   Vec3 p;
   return body_support(bA, -n, p) + n.dot(p0);
 }
+inline double edge_f(const Body& bA, const Vec3& N, const Vec3& u, const Vec3& p0, double th) {
+  return edge_f_along(bA, std::cos(th) * N + std::sin(th) * u, p0);
+}
 
 // The scan's angles over [0, pi], as scan_newton_minimise computes them, and their cosines and
-// sines (for the bounds).
+// sines (for the bounds, and for the exact values at the scan's directions: the same numbers
+// edge_f computes from the angle, without its cosine and sine).
 inline double edge_scan_angle(int j) { return 0.0 + j * ((pi - 0.0) / edge_scan_points); }
 struct ScanDirections {
   double cos[edge_scan_points + 1], sin[edge_scan_points + 1];
@@ -154,9 +157,9 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       for (int j = 1; j <= edge_scan_points; ++j) order[j - 1] = j;
       std::sort(order, order + edge_scan_points, [&](int i, int j) { return f_bound[k][i] < f_bound[k][j]; });
       for (const int j : order) {
-        scan[k][j] = edge_f(bA, N, u_edge[k], v[k], edge_scan_angle(j));
+        const Vec3 n = sd.cos[j] * N + sd.sin[j] * u_edge[k];
+        scan[k][j] = edge_f_along(bA, n, v[k]);
         if (scan[k][j] < -margin) {
-          const Vec3 n = sd.cos[j] * N + sd.sin[j] * u_edge[k];
           shortcuts->add_separating(n, scan[k][j] - n.dot(v[k]));
           return best;
         }
