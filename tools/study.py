@@ -153,7 +153,8 @@ PLANS = {
     # The half bowl with super-quadrics over whole windows (2 revolutions at the case's t_c/10),
     # from the mini-sq-half plan's start (the same base_init: base-edge500um.h5 may be copied in
     # from that plan's folder), against two seed forks: once converted by `fork` from the full
-    # bowl's bed, once from a bed made by `init` in the half bowl.
+    # bowl's bed, and from beds made by `init` in the half bowl, beside full-bowl beds of their
+    # own (how far an independent bed lands).
     "mini-sq-half-2rev": {
         "case": "cases/mini-sq.ini",
         "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12",
@@ -163,15 +164,19 @@ PLANS = {
         "seeds": [1, 2],
         "runs": [
             ("half bowl", "fork", {"bowl.symmetry": "half"}, None),
-            # Its window wears far more than the reference's under the pinned paper law, and the
-            # erosion then misses the 5% mass balance: the check is widened for this run alone (it
-            # decides whether the mesh is accepted, not how it moves; docs/speed-accuracy.md).
+            # A window of a half-bowl bed of its own can wear far more than the reference's under
+            # the pinned paper law, and its erosion then misses the 5% mass balance: the check is
+            # widened for these runs (it decides whether the mesh is accepted, not how it moves;
+            # docs/speed-accuracy.md).
             ("half bowl", "init", {"wear.mass_balance_tolerance": "0.2"}, None, ["bowl.symmetry=half"]),
-            # The full bowl from a bed of its own (another init seed): how far an independent bed
-            # lands, the floor that the half bowl's own bed is to be read against.
             ("bed", "init seed 2", {}, None, ["init.seed=2"]),
             ("half bowl", "init seed 2", {"wear.mass_balance_tolerance": "0.2"}, None,
              ["bowl.symmetry=half", "init.seed=2"]),
+            ("bed", "init seed 3", {}, None, ["init.seed=3"]),
+            ("half bowl", "init seed 3", {"wear.mass_balance_tolerance": "0.2"}, None,
+             ["bowl.symmetry=half", "init.seed=3"]),
+            ("half bowl", "init seed 4", {"wear.mass_balance_tolerance": "0.2"}, None,
+             ["bowl.symmetry=half", "init.seed=4"]),
         ],
     },
     # The time step with super-quadrics on case 3's half bowl (a bed made by init in the half
