@@ -58,6 +58,29 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # WEARSTEP_BIN: a copy of the binary, so that a rebuild during a long study does not change it.
 WEARSTEP = os.environ.get("WEARSTEP_BIN", os.path.join(ROOT, "build", "wearstep"))
 
+# The mini-sq super-quadric plans' shared bed, as the benchmark's mini-sq start (bench/bench.sh):
+# settled 0.15 s, 0.13 s of it as bounding spheres, then 0.12 revolution, at t_c/20 (the case's
+# time step when the first of these studies was made; it has t_c/10 since). Plans with the same
+# base_init may share base-edge500um.h5.
+MINI_SQ_BED = ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12",
+               "time.steps_per_collision=20"]
+
+
+def own_bed_run(knob, seed, init=(), change=None):
+    """A run from a bed of its own, made by `wearstep init` with the plan's base_init, the settings
+    in init and init seed `seed` (labelled "init" for seed 1, "init seed N" otherwise)."""
+    label = "init" if seed == 1 else "init seed %d" % seed
+    seed_set = [] if seed == 1 else ["init.seed=%d" % seed]
+    return (knob, label, dict(change or {}), None, list(init) + seed_set)
+
+
+# A window of a half-bowl bed of its own can wear far more than the reference's under the pinned
+# paper law, and its erosion then misses the 5% mass balance: the check is widened for these runs
+# (it decides whether the mesh is accepted, not how it moves; docs/speed-accuracy.md).
+def half_bowl_bed_run(seed):
+    return own_bed_run("half bowl", seed, ["bowl.symmetry=half"], {"wear.mass_balance_tolerance": "0.2"})
+
+
 # The reference: the finest settings the study affords on the case. Every run changes one knob
 # of it (to something cheaper), except `defaults`, which is the case file's own settings.
 PLANS = {
@@ -115,10 +138,7 @@ PLANS = {
     # as bounding spheres, then 0.12 revolution).
     "mini-sq": {
         "case": "cases/mini-sq.ini",
-        # As the benchmark's mini-sq start (bench/bench.sh; may be copied in as base-edge500um.h5).
-        # At t_c/20, the case's time step when the study was made (it has t_c/10 since).
-        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12",
-                      "time.steps_per_collision=20"],
+        "base_init": MINI_SQ_BED,
         "ref_edge_m": 0.0005,
         "reference": {"time.window_revolutions": "0.1", "time.steps_per_collision": "20"},
         "seeds": [1],
@@ -138,9 +158,7 @@ PLANS = {
     # shared with it), 0.1-revolution windows, two seeds for the floor.
     "mini-sq-half": {
         "case": "cases/mini-sq.ini",
-        # At t_c/20, the case's time step when the study was made (it has t_c/10 since).
-        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12",
-                      "time.steps_per_collision=20"],
+        "base_init": MINI_SQ_BED,
         "ref_edge_m": 0.0005,
         "reference": {"time.window_revolutions": "0.1", "time.steps_per_collision": "20"},
         "seeds": [1, 2],
@@ -157,26 +175,18 @@ PLANS = {
     # own (how far an independent bed lands).
     "mini-sq-half-2rev": {
         "case": "cases/mini-sq.ini",
-        "base_init": ["time.settle_s=0.15", "time.proxy_settle_s=0.13", "time.warmup_revolutions=0.12",
-                      "time.steps_per_collision=20"],
+        "base_init": MINI_SQ_BED,
         "ref_edge_m": 0.0005,
         "reference": {"time.window_revolutions": "2", "time.steps_per_collision": "10"},
         "seeds": [1, 2],
         "runs": [
             ("half bowl", "fork", {"bowl.symmetry": "half"}, None),
-            # A window of a half-bowl bed of its own can wear far more than the reference's under
-            # the pinned paper law, and its erosion then misses the 5% mass balance: the check is
-            # widened for these runs (it decides whether the mesh is accepted, not how it moves;
-            # docs/speed-accuracy.md).
-            ("half bowl", "init", {"wear.mass_balance_tolerance": "0.2"}, None, ["bowl.symmetry=half"]),
-            ("bed", "init seed 2", {}, None, ["init.seed=2"]),
-            ("half bowl", "init seed 2", {"wear.mass_balance_tolerance": "0.2"}, None,
-             ["bowl.symmetry=half", "init.seed=2"]),
-            ("bed", "init seed 3", {}, None, ["init.seed=3"]),
-            ("half bowl", "init seed 3", {"wear.mass_balance_tolerance": "0.2"}, None,
-             ["bowl.symmetry=half", "init.seed=3"]),
-            ("half bowl", "init seed 4", {"wear.mass_balance_tolerance": "0.2"}, None,
-             ["bowl.symmetry=half", "init.seed=4"]),
+            half_bowl_bed_run(1),
+            own_bed_run("bed", 2),
+            half_bowl_bed_run(2),
+            own_bed_run("bed", 3),
+            half_bowl_bed_run(3),
+            half_bowl_bed_run(4),
         ],
     },
     # The time step with super-quadrics on case 3's half bowl (a bed made by init in the half
