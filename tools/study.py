@@ -36,6 +36,7 @@ committed raw results are docs/results/study-PLAN.json), without the checkpoints
 """
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -179,6 +180,14 @@ PLANS = {
         "ref_edge_m": 0.0005,
         "reference": {"time.window_revolutions": "2", "time.steps_per_collision": "10"},
         "seeds": [1, 2],
+        # Whole windows of the two bowls as two samples of one quantity (the table's last lines).
+        "compare": {"quantities": [("mean_torque_N_m", "mean blade torque", "mN m", 1e3),
+                                   ("mean_shear_power_W", "blade shear power", "mW", 1e3),
+                                   ("bed_height_m", "bed height", "mm", 1e3),
+                                   ("mean_particle_z_m", "mean particle height", "mm", 1e3),
+                                   ("bed_turn", "bed's angular speed / blade's", "", 1.0)],
+                    "a": ("half bowl", ["half bowl"]),
+                    "b": ("full bowl", ["reference", "noise", "bed"])},
         "runs": [
             ("half bowl", "fork", {"bowl.symmetry": "half"}, None),
             half_bowl_bed_run(1),
@@ -187,6 +196,13 @@ PLANS = {
             own_bed_run("bed", 3),
             half_bowl_bed_run(3),
             half_bowl_bed_run(4),
+            own_bed_run("bed", 4),
+            half_bowl_bed_run(5),
+            own_bed_run("bed", 5),
+            half_bowl_bed_run(6),
+            own_bed_run("bed", 6),
+            half_bowl_bed_run(7),
+            half_bowl_bed_run(8),
         ],
     },
     # The time step with super-quadrics on case 3's half bowl (a bed made by init in the half
@@ -471,6 +487,15 @@ def field_l2(bins, ref_bins):
     return float(np.linalg.norm(x - r) / np.linalg.norm(r)), x, r
 
 
+def bed_state(path):
+    """The bed at a checkpoint: its mean angular speed about the bowl axis as a fraction of the
+    blade's (plots.py's measure; 1: it turns with the blade as one body) and its particles' mean
+    height."""
+    import plots
+    c = plots.Checkpoint(path)
+    return {"bed_turn": plots.bed_turn_fraction(c), "mean_particle_z_m": float(c.x[:, 2].mean())}
+
+
 def errors(path, ref_bins, ref_info, ref_end, ref_coarse=None):
     bins, info = binned_power(path)
     l2, x, r = field_l2(bins, ref_bins)
@@ -493,6 +518,7 @@ def errors(path, ref_bins, ref_info, ref_end, ref_coarse=None):
         "largest_overlap_m": info["largest_overlap_m"]["any"],
         "dt_s": info["window"]["dt_s"],
         "window_steps": info["window"]["steps_total"],
+        **bed_state(path),
     }
 
 
@@ -531,7 +557,7 @@ def cmd_report(args):
                                  "mean_shear_power_W": ref_info["tally"]["mean_shear_power_W"],
                                  "bed_height_m": ref_info["bed_height_m"],
                                  "alpha_m_per_W": ref_info["wear"]["alpha_m_per_W"],
-                                 "dt_s": ref_info["window"]["dt_s"]},
+                                 "dt_s": ref_info["window"]["dt_s"], **bed_state(ref_end)},
                "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
                "runs": []}
     for name, knob, label, st, edge, seed in plan_runs(plan)[1:]:
@@ -606,6 +632,56 @@ def cmd_tables(args):
     log("wrote %s/table.md, speed-accuracy.png from %s" % (args.dir, path))
 
 
+def rank_sum_p(a, b):
+    """Exact two-sided p of the Wilcoxon-Mann-Whitney rank-sum test of samples a and b: the share
+    of all ways to split the pooled values into groups of their sizes whose rank sum for the first
+    group lies at least as far from its mean as a's does (tied values share their mean rank)."""
+    pooled = sorted(a + b)
+    n, k = len(pooled), len(a)
+    if k == 0 or k == n:
+        return float("nan")
+    if math.comb(n, k) > 5_000_000:
+        sys.exit("study: %d and %d windows are too many for the exact rank-sum test" % (k, n - k))
+    rank = {}
+    for v in set(pooled):
+        first = pooled.index(v)
+        rank[v] = first + 1 + (pooled.count(v) - 1) / 2.0
+    ranks = [rank[v] for v in pooled]
+    mean = k * (n + 1) / 2.0
+    observed = abs(sum(rank[v] for v in a) - mean)
+    hits = sum(1 for c in itertools.combinations(ranks, k) if abs(sum(c) - mean) >= observed - 1e-9)
+    return hits / math.comb(n, k)
+
+
+def comparison_lines(res):
+    """The plan's two groups of whole windows ("compare"): how many of each group's runs are within
+    the noise floor on the shear field and the worn blade, then for each quantity its median and
+    range in each group and the exact rank-sum p."""
+    spec = PLANS.get(res["plan"], {}).get("compare")
+    if not spec:
+        return []
+    groups = []
+    for name, knobs in (spec["a"], spec["b"]):
+        runs = [r for r in res["runs"] if r["knob"] in knobs]
+        records = runs + ([res["reference_run"]] if "reference" in knobs else [])
+        judged = [r for r in runs if r["knob"] != "noise"]
+        within = sum(1 for r in judged if not r["above_noise"]["shear_L2"] and not r["above_noise"]["hausdorff_um"])
+        groups.append((name, records, within, len(judged)))
+    lines = ["", "Whole windows compared: %s." % "; ".join(
+        "%s %d (%d of its %d runs other than seed forks within the floor on the 1 mm shear field and "
+        "the worn blade)" % (name, len(records), within, judged) for name, records, within, judged in groups)]
+    lines += ["", "| quantity | %s | %s | exact rank-sum p |" % (groups[0][0], groups[1][0]), "|---|---|---|---|"]
+    for q, what, unit, scale in spec["quantities"]:
+        cells = []
+        for _, records, _, _ in groups:
+            v = sorted(r[q] * scale for r in records)
+            mid = v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+            cells.append("median %.3g (%.3g to %.3g)%s" % (mid, v[0], v[-1], " " + unit if unit else ""))
+        p = rank_sum_p([r[q] for r in groups[0][1]], [r[q] for r in groups[1][1]])
+        lines.append("| %s | %s | %.2g |" % (what, " | ".join(cells), p))
+    return lines
+
+
 def write_table(res, path):
     ref = res["reference_run"]
     lines = ["Reference: %s with %s, edge %g mm: %.4g s per window on %d thread(s); mean torque "
@@ -637,6 +713,7 @@ def write_table(res, path):
                          res["timing"]["steps"], res["timing"]["threads"], res["timing"]["date_utc"]))
     else:
         lines.append("Cost: the wall time of each run's step (the machine may have been busy).")
+    lines += comparison_lines(res)
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
 
@@ -826,6 +903,13 @@ def cmd_selftest(args):
         cmd_tables(argparse.Namespace(plan="tiny", results=os.path.join(d, "results.json"), dir=again))
         with open(os.path.join(d, "table.md")) as f1, open(os.path.join(again, "table.md")) as f2:
             check(f1.read() == f2.read(), "tables from results.json reproduce table.md")
+    # The exact rank-sum test against counts done by hand: of the 20 splits of six values into
+    # threes, only the observed one and its mirror are as extreme as [1, 2, 3] against [4, 5, 6].
+    check(abs(rank_sum_p([1, 2, 3], [4, 5, 6]) - 0.1) < 1e-12, "rank-sum p of fully separated threes is 2/20")
+    check(rank_sum_p([1, 4, 5], [2, 3, 6]) == 1.0,
+          "rank-sum p is 1 where the rank sum is as near its mean as any split's (10 against 10.5)")
+    check(abs(rank_sum_p([1.0, 2.0, 2.0], [2.0, 3.0]) - 0.6) < 1e-12,
+          "rank-sum p with ties uses mean ranks (6 of 10 splits as extreme)")
     print("%d failed" % len(failures))
     sys.exit(1 if failures else 0)
 
