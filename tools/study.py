@@ -82,6 +82,20 @@ def half_bowl_bed_run(seed):
     return own_bed_run("half bowl", seed, ["bowl.symmetry=half"], {"wear.mass_balance_tolerance": "0.2"})
 
 
+# Whole windows of the half bowl against the full bowl as two samples of each quantity (the
+# table's last lines): the half-bowl runs against the reference, its seed forks and the full
+# bowl's beds of their own.
+COMPARE_BOWLS = {"quantities": [("mean_torque_N_m", "mean blade torque", "mN m", 1e3),
+                                ("mean_shear_power_W", "blade shear power", "mW", 1e3),
+                                ("bed_height_m", "bed height", "mm", 1e3),
+                                ("mean_particle_z_m", "mean particle height", "mm", 1e3),
+                                ("bed_turn", "bed's angular speed / blade's", "", 1.0),
+                                ("riders_start", "particles over the blade, window's start", "", 1.0),
+                                ("riders", "particles over the blade, window's end", "", 1.0)],
+                 "a": ("half bowl", ["half bowl"]),
+                 "b": ("full bowl", ["reference", "noise", "bed"])}
+
+
 # The reference: the finest settings the study affords on the case. Every run changes one knob
 # of it (to something cheaper), except `defaults`, which is the case file's own settings.
 PLANS = {
@@ -134,6 +148,17 @@ PLANS = {
             ("half bowl", "half", {"bowl.symmetry": "half"}, None),
         ],
     },
+    # The half bowl with spheres over whole windows from beds of its own (init in the half bowl),
+    # against full-bowl beds of their own: what mini-sq-half-2rev measures with super-quadrics,
+    # at the case file's own settings.
+    "mini-half-beds": {
+        "case": "cases/mini.ini",
+        "ref_edge_m": 0.0005,
+        "reference": {"time.window_revolutions": "2"},
+        "seeds": [1, 2],
+        "compare": COMPARE_BOWLS,
+        "runs": [half_bowl_bed_run(s) for s in range(1, 7)] + [own_bed_run("bed", s) for s in range(2, 6)],
+    },
     # Super-quadric contact tolerance on mini-sq, short windows (a 2-revolution super-quadric
     # window takes ~40 min here): the start is the benchmark's (settled 0.15 s, 0.13 s of it
     # as bounding spheres, then 0.12 revolution).
@@ -180,14 +205,7 @@ PLANS = {
         "ref_edge_m": 0.0005,
         "reference": {"time.window_revolutions": "2", "time.steps_per_collision": "10"},
         "seeds": [1, 2],
-        # Whole windows of the two bowls as two samples of one quantity (the table's last lines).
-        "compare": {"quantities": [("mean_torque_N_m", "mean blade torque", "mN m", 1e3),
-                                   ("mean_shear_power_W", "blade shear power", "mW", 1e3),
-                                   ("bed_height_m", "bed height", "mm", 1e3),
-                                   ("mean_particle_z_m", "mean particle height", "mm", 1e3),
-                                   ("bed_turn", "bed's angular speed / blade's", "", 1.0)],
-                    "a": ("half bowl", ["half bowl"]),
-                    "b": ("full bowl", ["reference", "noise", "bed"])},
+        "compare": COMPARE_BOWLS,
         "runs": [
             ("half bowl", "fork", {"bowl.symmetry": "half"}, None),
             half_bowl_bed_run(1),
@@ -487,13 +505,29 @@ def field_l2(bins, ref_bins):
     return float(np.linalg.norm(x - r) / np.linalg.norm(r)), x, r
 
 
+def riders(c):
+    """Particles riding over the blade at checkpoint c: centre above the blade's top by more than
+    one particle diameter (d_max) and within d_max of its mid-plane, per full bowl (a half bowl's
+    count doubled)."""
+    d = c.case_float("particles", "d_max_m")
+    top = c.case_float("blade", "height_m") + c.case_float("blade", "floor_clearance_m")
+    across = -c.x[:, 0] * np.sin(c.angle) + c.x[:, 1] * np.cos(c.angle)
+    n = int(np.count_nonzero((c.x[:, 2] > top + d) & (np.abs(across) < d)))
+    return 2 * n if c.case.get("bowl", {}).get("symmetry") == "half" else n
+
+
 def bed_state(path):
     """The bed at a checkpoint: its mean angular speed about the bowl axis as a fraction of the
-    blade's (plots.py's measure; 1: it turns with the blade as one body) and its particles' mean
-    height."""
+    blade's (plots.py's measure; 1: it turns with the blade as one body), its particles' mean
+    height, and the particles riding over the blade at the window's start and end."""
     import plots
     c = plots.Checkpoint(path)
-    return {"bed_turn": plots.bed_turn_fraction(c), "mean_particle_z_m": float(c.x[:, 2].mean())}
+    start = path[:-len("-end.h5")] + "-start.h5" if path.endswith("-end.h5") else None
+    out = {"bed_turn": plots.bed_turn_fraction(c), "mean_particle_z_m": float(c.x[:, 2].mean()),
+           "riders": riders(c)}
+    if start and os.path.exists(start):
+        out["riders_start"] = riders(plots.Checkpoint(start))
+    return out
 
 
 def errors(path, ref_bins, ref_info, ref_end, ref_coarse=None):
