@@ -706,13 +706,18 @@ def comparison_lines(res):
         "the worn blade)" % (name, len(records), within, judged) for name, records, within, judged in groups)]
     lines += ["", "| quantity | %s | %s | exact rank-sum p |" % (groups[0][0], groups[1][0]), "|---|---|---|---|"]
     for q, what, unit, scale in spec["quantities"]:
+        # (A quantity a run does not record, e.g. riders_start of a run without a start file,
+        # leaves that run out of its row; the row says how many it has.)
+        samples = [[r[q] for r in records if q in r] for _, records, _, _ in groups]
+        if not all(samples):
+            continue
         cells = []
-        for _, records, _, _ in groups:
-            v = sorted(r[q] * scale for r in records)
+        for x, (_, records, _, _) in zip(samples, groups):
+            v = sorted(y * scale for y in x)
             mid = v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
-            cells.append("median %.3g (%.3g to %.3g)%s" % (mid, v[0], v[-1], " " + unit if unit else ""))
-        p = rank_sum_p([r[q] for r in groups[0][1]], [r[q] for r in groups[1][1]])
-        lines.append("| %s | %s | %.2g |" % (what, " | ".join(cells), p))
+            cells.append("median %.3g (%.3g to %.3g)%s%s" % (mid, v[0], v[-1], " " + unit if unit else "",
+                                                          "" if len(v) == len(records) else ", %d runs" % len(v)))
+        lines.append("| %s | %s | %.2g |" % (what, " | ".join(cells), rank_sum_p(*samples)))
     return lines
 
 
