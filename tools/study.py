@@ -714,9 +714,9 @@ def comparison_lines(res):
         cells = []
         for x, (_, records, _, _) in zip(samples, groups):
             v = sorted(y * scale for y in x)
-            mid = v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
-            cells.append("median %.3g (%.3g to %.3g)%s%s" % (mid, v[0], v[-1], " " + unit if unit else "",
-                                                          "" if len(v) == len(records) else ", %d runs" % len(v)))
+            cells.append("median %.3g (%.3g to %.3g)%s%s" % (
+                float(np.median(v)), v[0], v[-1], " " + unit if unit else "",
+                "" if len(v) == len(records) else ", %d runs" % len(v)))
         lines.append("| %s | %s | %.2g |" % (what, " | ".join(cells), rank_sum_p(*samples)))
     return lines
 
