@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <functional>
 #include <set>
 #include <tuple>
 
@@ -46,15 +47,18 @@ TEST_CASE("the blade mesh maps onto itself under the half turn", "[half]") {
 
 namespace {
 
+// The swirl about z given to the half bed's particles so that they cross the seam.
+constexpr double swirl_rad_s = 60.0;
+
 // A bed and its mirror image: the half bowl's particles, plus their half turns as particles
-// m..2m-1. No histories; a swirl about z so that particles cross the seam.
-State mirror_full(const State& half, double swirl_rad_s) {
+// m..2m-1. No histories; `swirl` added to every velocity.
+State mirror_full(const State& half, double swirl = swirl_rad_s) {
   State full = half;
   auto& P = full.particles;
   const std::size_t m = half.particles.size();
   P.resize(2 * m);
   for (std::size_t p = 0; p < m; ++p) {
-    P.v_m_s[p] += swirl_rad_s * Vec3::UnitZ().cross(P.x_m[p]);
+    P.v_m_s[p] += swirl * Vec3::UnitZ().cross(P.x_m[p]);
     P.force_N[p].setZero();
     P.torque_N_m[p].setZero();
   }
@@ -86,7 +90,13 @@ struct MirrorRun {
   bool all_in_half = true;
 };
 
-MirrorRun run_mirrored(const std::vector<std::string>& sets, int steps, int meet_step_1, int meet_step_2) {
+// `extra` may add particles to the half bed before it is mirrored (it gets the case); `observe`
+// sees both runs after every step (step index, full state and engine, half state and engine).
+using ExtraParticles = std::function<void(const Case&, State&)>;
+using StepObserver = std::function<void(int, State&, Engine&, State&, Engine&)>;
+
+MirrorRun run_mirrored(const std::vector<std::string>& sets, int steps, int meet_step_1, int meet_step_2,
+                       const ExtraParticles& extra = {}, const StepObserver& observe = {}) {
   std::vector<std::string> half_sets = sets;
   half_sets.push_back("bowl.symmetry=half");
   const Case full_case = read_case_file(source_path("tests/cases/tiny.ini"), sets);
@@ -112,7 +122,8 @@ MirrorRun run_mirrored(const std::vector<std::string>& sets, int steps, int meet
   add(Vec3(0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), 0.4);
   add(Vec3(-0.003, 0.0008, z), Vec3(0.0, -0.5, 0.0), 1.1);
   add(Vec3(0.0009, 0.0, z + 0.002), Vec3(-0.3, 0.0, 0.0), 0.7);
-  const State full0 = mirror_full(base, 60.0);
+  if (extra) extra(full_case, base);
+  const State full0 = mirror_full(base);
   State full = full0;
   State half = full0;
   const std::size_t m = base.particles.size();
@@ -143,6 +154,7 @@ MirrorRun run_mirrored(const std::vector<std::string>& sets, int steps, int meet
     out.torque_full += ef.last_blade_torque_N_m();
     out.torque_half += eh.last_blade_torque_N_m();
     out.torque_step_diff = std::max(out.torque_step_diff, std::abs(ef.last_blade_torque_N_m() - eh.last_blade_torque_N_m()));
+    if (observe) observe(step, full, ef, half, eh);
   }
   eh.store_histories();
   ef.store_histories();
@@ -170,7 +182,7 @@ MirrorRun run_mirrored(const std::vector<std::string>& sets, int steps, int meet
   return out;
 }
 
-void check_mirrored(const MirrorRun& r, double position_tol_m, double turn_tol_rad, double relative_tol) {
+void check_mirrored(const MirrorRun& r, double position_tol_m, double turn_tol_rad, double relative_tol, int min_crossed = 3) {
   INFO(r.particles << " particles in the half, " << r.crossed << " crossed the seam an odd number of times; worst position "
          << r.worst_position_m << " m, worst orientation " << r.worst_turn_rad << " rad; torque " << r.torque_full << " vs "
          << r.torque_half << " (largest step difference " << r.torque_step_diff << "); shear energy " << r.energy_full_J
@@ -181,7 +193,7 @@ void check_mirrored(const MirrorRun& r, double position_tol_m, double turn_tol_r
   // Contacts across the seam (and with a particle's own mirror) were exercised and stored.
   CHECK(r.image_contacts >= 2);
   CHECK(r.self_contacts >= 1);
-  CHECK(r.crossed >= 3);
+  CHECK(r.crossed >= min_crossed);
   CHECK(r.worst_position_m < position_tol_m);
   CHECK(r.worst_turn_rad <= turn_tol_rad);
   CHECK(std::abs(r.torque_half - r.torque_full) <= relative_tol * std::abs(r.torque_full));
@@ -213,6 +225,98 @@ TEST_CASE("a super-quadric half-bowl run follows the mirrored full run as the bl
   const MirrorRun r = run_mirrored({"particles.shape=superquadric", "time.settle_s=0.03", "blade.initial_angle_rad=2.9287"},
                                    1500, 30, 110);
   check_mirrored(r, 1e-7, 1e-4, 1e-5);
+}
+
+TEST_CASE("a blade contact carried across the seam goes on as the mirror particle's does", "[half][superquadric][physics]") {
+  // A blocky particle riding on the blade's top, moving with it, while the blade passes the seam
+  // (the bed is a thin layer below the top, so nothing else reaches the rider). In the half bowl
+  // it crosses with its blade contact held; from then on its contact must be the full run's
+  // mirror particle's: the image triangle, and the same normal and spring in the blade frame.
+  const SuperQuadric shape{0.00075, 0.0006, 0.00045, 4.0};
+  // (The blade starts at 2.985 rad and turns 0.02 revolution in the warm-up: 1.8 degrees before
+  // the seam; the rider crosses at about step 500.)
+  const double along_m = 0.00453, across_m = -0.0001;  // on the top, behind the centre line
+  std::int64_t rider = -1;
+  const auto place_rider = [&](const Case& c, State& base) {
+    const double angle = base.blade.angle_rad;
+    const Quat q(Eigen::AngleAxisd(angle, Vec3::UnitZ()));
+    const Vec3 x = q * Vec3(along_m, across_m, c.blade.floor_clearance_m + c.blade.height_m + shape.c_m);
+    REQUIRE(x.y() > 0.0);
+    auto& P = base.particles;
+    std::size_t kept = 0;  // bed particles within reach of the rider make room
+    for (std::size_t p = 0; p < P.size(); ++p) {
+      if ((P.x_m[p] - x).norm() < P.radius_m[p] + superquadric_bounding_radius_m(shape) + 1e-4) continue;
+      if (kept != p) P.copy_row(kept, p);
+      P.id[kept] = static_cast<std::int64_t>(kept);
+      ++kept;
+    }
+    P.resize(kept);
+    add_superquadric(base, shape, x, q, c.particles.density_kg_m3);
+    const double omega = c.blade_omega_rad_s();
+    P.v_m_s.back() = (omega - swirl_rad_s) * Vec3::UnitZ().cross(x);  // the blade's velocity, after the swirl
+    P.omega_rad_s.back() = omega * Vec3::UnitZ();
+    rider = P.id.back();
+  };
+  struct Slot {
+    std::int32_t triangle;
+    Vec3 normal, xi_m;
+  };
+  const auto blade_slots = [](const State& s, std::int64_t id) {
+    std::vector<Slot> out;
+    const WallHistory& W = s.wall_history;
+    for (std::size_t k = 0; k < W.size(); ++k)
+      if (W.particle_id[k] == id && W.wall[k] == static_cast<std::int32_t>(WallKind::blade))
+        out.push_back(Slot{W.triangle[k], W.normal[k], W.xi_m[k]});
+    return out;
+  };
+  int contact_steps = 0, crossings_in_contact = 0, mismatched = 0;
+  double worst_normal = 0.0, worst_spring_m = 0.0, largest_spring_m = 0.0;
+  bool was_mirror = false, had_contact = false;
+  std::size_t m = 0;
+  const auto observe = [&](int, State& full, Engine& ef, State& half, Engine& eh) {
+    ef.store_histories();
+    eh.store_histories();
+    m = half.particles.size();
+    const auto r = static_cast<std::size_t>(rider);
+    const Vec3& xh = half.particles.x_m[r];
+    const bool is_mirror = (xh - full.particles.x_m[r + m]).norm() < (xh - full.particles.x_m[r]).norm();
+    const std::vector<Slot> h = blade_slots(half, rider);
+    const std::vector<Slot> f = blade_slots(full, rider + (is_mirror ? static_cast<std::int64_t>(m) : 0));
+    const bool contact = !h.empty();
+    contact_steps += contact;
+    crossings_in_contact += contact && had_contact && is_mirror != was_mirror;
+    was_mirror = is_mirror;
+    had_contact = contact;
+    if (h.size() != f.size()) {
+      ++mismatched;
+      return;
+    }
+    for (const Slot& a : h) {
+      const auto b = std::find_if(f.begin(), f.end(), [&](const Slot& s) { return s.triangle == a.triangle; });
+      if (b == f.end()) {
+        ++mismatched;
+        continue;
+      }
+      worst_normal = std::max(worst_normal, (a.normal - b->normal).norm());
+      worst_spring_m = std::max(worst_spring_m, (a.xi_m - b->xi_m).norm());
+      largest_spring_m = std::max(largest_spring_m, b->xi_m.norm());
+    }
+  };
+  const int steps = 1500;
+  const MirrorRun run = run_mirrored({"particles.shape=superquadric", "particles.count=24", "time.settle_s=0.03",
+                                      "blade.initial_angle_rad=2.985"},
+                                     steps, 30, 110, place_rider, observe);
+  INFO("rider " << rider << " of " << m << ": blade contact in " << contact_steps << " of " << steps
+                << " steps, crossings with the contact held " << crossings_in_contact << ", mismatched steps "
+                << mismatched << "; worst normal difference " << worst_normal << ", worst spring difference "
+                << worst_spring_m << " m of " << largest_spring_m << " m");
+  CHECK(crossings_in_contact == 1);
+  CHECK(contact_steps > steps * 9 / 10);
+  CHECK(mismatched == 0);
+  CHECK(worst_normal < 1e-6);
+  REQUIRE(largest_spring_m > 0.0);
+  CHECK(worst_spring_m < 1e-3 * largest_spring_m);
+  check_mirrored(run, 1e-7, 1e-4, 1e-5, 2);  // (the rider and one more: the thin bed has few)
 }
 
 namespace {
