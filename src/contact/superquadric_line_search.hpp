@@ -8,13 +8,19 @@
 
 namespace wearstep::sq_detail {
 
-// Brent's minimisation of g on [lo, hi] (golden section with parabolic steps).
+// Brent's minimisation of g on [lo, hi] (golden section with parabolic steps); it stops at the
+// first value at or below stop_at.
 template <class G>
-double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, double& g_min) {
+double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, double& g_min,
+                      double stop_at = -std::numeric_limits<double>::infinity()) {
   constexpr double golden = 0.3819660112501051;
   double a = lo, b = hi;
   double x = a + golden * (b - a), w = x, v = x;
   double fx = g(x), fw = fx, fv = fx;
+  if (fx <= stop_at) {
+    g_min = fx;
+    return x;
+  }
   double d = 0.0, e = 0.0;
   for (int it = 0; it < max_iter; ++it) {
     const double xm = 0.5 * (a + b);
@@ -43,6 +49,10 @@ double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, dou
     }
     const double u = std::abs(d) >= tol1 ? x + d : x + (d >= 0.0 ? tol1 : -tol1);
     const double fu = g(u);
+    if (fu <= stop_at) {
+      g_min = fu;
+      return u;
+    }
     if (fu <= fx) {
       (u >= x ? a : b) = x;
       v = w;
@@ -78,10 +88,13 @@ double brent_minimise(G&& g, double lo, double hi, double tol, int max_iter, dou
 // call was at the point returned, so callers may keep what it computed there). Newton is used
 // rather than Brent alone because the minimum is flat to rounding long before tol, so Brent's
 // last steps would be slow golden-section ones. g_scan (may be nullptr): the scan's n+1 values
-// g(lo + k (hi - lo) / n), already computed by the caller.
+// g(lo + k (hi - lo) / n), already computed by the caller. stop_at: a caller that only needs to
+// know whether g goes down to stop_at gets the first point found there (*refined false), not
+// the minimum; the scan's values count.
 template <class G, class G3>
 double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double tol, double g_round, double& g_min,
-                            bool* refined = nullptr, const double* g_scan = nullptr) {
+                            bool* refined = nullptr, const double* g_scan = nullptr,
+                            double stop_at = -std::numeric_limits<double>::infinity()) {
   if (refined) *refined = false;
   int best = 0;
   double gb = std::numeric_limits<double>::infinity();
@@ -93,9 +106,20 @@ double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double 
       best = k;
     }
   }
+  if (gb <= stop_at) {
+    g_min = gb;
+    return lo + best * step;
+  }
   const double a = lo + std::max(0, best - 1) * step, b = lo + std::min(n, best + 1) * step;
   double x = lo + best * step, gx, g1, g2;
   g3(x, gx, g1, g2);  // (g3's g may differ from g's by rounding: the comparisons below use g3's)
+  auto stopped = [&](double xs, double gs) {
+    if (!(gs <= stop_at)) return false;
+    g_min = gs;
+    x = xs;
+    return true;
+  };
+  if (stopped(x, gx)) return x;
   for (int it = 0; it < 12; ++it) {
     if (!(g2 > 0.0)) break;
     double d = -g1 / g2;
@@ -109,6 +133,7 @@ double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double 
       // step is the model's, near its minimum): take it.
       x += d;
       g3(x, gx, g1, g2);
+      if (stopped(x, gx)) return x;
       continue;
     }
     bool accepted = false;
@@ -117,8 +142,13 @@ double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double 
       if (!(xn >= a && xn <= b)) {
         const double end = xn < a ? a : b;
         if (half == 0 && (end == lo || end == hi)) {
-          double ge, g1e, g2e;
-          g3(end, ge, g1e, g2e);
+          // (At the first trial of an iterate g3's last call was at x: an iterate on the end
+          // itself, a scan's end point, has its values already.)
+          double ge = gx, g1e = g1, g2e = g2;
+          if (end != x) {
+            g3(end, ge, g1e, g2e);
+            if (stopped(end, ge)) return x;
+          }
           if (ge <= gx + g_round && (end == lo ? g1e >= 0.0 : g1e <= 0.0)) {
             g_min = ge;
             if (refined) *refined = true;
@@ -129,6 +159,7 @@ double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double 
       }
       double gn, g1n, g2n;
       g3(xn, gn, g1n, g2n);
+      if (stopped(xn, gn)) return x;
       if (gn <= gx + g_round) {
         x = xn;
         gx = gn;
@@ -140,7 +171,7 @@ double scan_newton_minimise(G&& g, G3&& g3, double lo, double hi, int n, double 
     if (!accepted) break;
   }
   double gm;
-  const double xb = brent_minimise(g, a, b, tol, 100, gm);
+  const double xb = brent_minimise(g, a, b, tol, 100, gm, stop_at);
   if (gm <= gb) {
     g_min = gm;
     return xb;

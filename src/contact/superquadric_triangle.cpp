@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "superquadric_line_search.hpp"
 #include "superquadric_search.hpp"
@@ -26,9 +27,11 @@ bool edge_in_reach(const Vec3& p0, const Vec3& p1, double r_bound) {
 
 // The edge function f(theta) = n . p0 - h(-n), n = cos theta N + sin theta u: the triangle's
 // support along n (its edge p0 p1) against the particle's.
-inline double edge_f_along(const Body& bA, const Vec3& n, const Vec3& p0) {
+inline double edge_f_along(const Body& bA, const Vec3& n, const Vec3& p0, Vec3* point = nullptr) {
   Vec3 p;
-  return body_support(bA, -n, p) + n.dot(p0);
+  const double f = body_support(bA, -n, p) + n.dot(p0);
+  if (point) *point = p;
+  return f;
 }
 inline double edge_f(const Body& bA, const Vec3& N, const Vec3& u, const Vec3& p0, double th) {
   return edge_f_along(bA, std::cos(th) * N + std::sin(th) * u, p0);
@@ -51,6 +54,41 @@ const ScanDirections& scan_directions() {
     return d;
   }();
   return sd;
+}
+
+// The values of a scan g[0..n] at directions n_j, g_j = h(-n_j) + n_j . p0, that can hold its
+// least: those not yet known are evaluated, the one with the lowest bound below first, until
+// every bound left exceeds the least value found; the rest hold +infinity (their values exceed
+// the least, so a search that starts from the scan's least is the same as with every value
+// evaluated). Each evaluation's support point s is a point of the particle, so it bounds every
+// other value too: h(-n_j) >= -n_j . s, g_j >= n_j . (p0 - s) (less `margin` for rounding).
+template <class Eval>
+void scan_least(double* g, double* lower, const bool* known, const Vec3* n_dir, const Vec3& p0, double margin, int n,
+                Eval&& eval) {
+  double least = std::numeric_limits<double>::infinity();
+  bool open[edge_scan_points + 1];
+  for (int j = 0; j <= n; ++j) {
+    open[j] = !known[j];
+    if (known[j]) least = std::min(least, g[j]);
+  }
+  for (;;) {
+    int next = -1;
+    for (int j = 0; j <= n; ++j)
+      if (open[j] && (next < 0 || lower[j] < lower[next])) next = j;
+    if (next < 0) return;
+    if (lower[next] > least) {
+      for (int j = 0; j <= n; ++j)
+        if (open[j]) g[j] = std::numeric_limits<double>::infinity();
+      return;
+    }
+    Vec3 s;
+    g[next] = eval(next, s);
+    open[next] = false;
+    least = std::min(least, g[next]);
+    const Vec3 gap = p0 - s;
+    for (int j = 0; j <= n; ++j)
+      if (open[j]) lower[j] = std::max(lower[j], n_dir[j].dot(gap) - margin);
+  }
 }
 
 }  // namespace
@@ -84,6 +122,16 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
         shortcuts->face_h + (shortcuts->face_u + N).norm() * r_bound * (1.0 + 1e-12) + N.dot(v[0]) <= -margin)
       return best;
   }
+  // Apart along a direction that separated an earlier triangle of the call from the particle
+  // (before the face query: a particle certified apart has no contact, and the face query's
+  // inside test would not know it).
+  if (shortcuts) {
+    const double margin = 1e-9 * r_bound;
+    for (int i = 0; i < shortcuts->n_separating; ++i) {
+      const Vec3& n = shortcuts->separating_n[i];
+      if (shortcuts->separating_h[i] + std::max({n.dot(v[0]), n.dot(v[1]), n.dot(v[2])}) < -margin) return best;
+    }
+  }
   // Face: deepest point in -N, inside test on its projection.
   Vec3 pA;
   const double h_face = body_support(bA, -N, pA);
@@ -114,14 +162,6 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     }
   }
 
-  // Apart along a direction that separated an earlier triangle of the call from the particle.
-  if (shortcuts) {
-    const double margin = 1e-9 * r_bound;
-    for (int i = 0; i < shortcuts->n_separating; ++i) {
-      const Vec3& n = shortcuts->separating_n[i];
-      if (shortcuts->separating_h[i] + std::max({n.dot(v[0]), n.dot(v[1]), n.dot(v[2])}) < -margin) return best;
-    }
-  }
   // Edges the search below visits, apart at a direction of their scan (TriangleShortcuts): first
   // the bound at the scan's inner directions of every such edge, then exact values at the scan's
   // directions, the ones the bound ranks first first. Those values are the scan's own (same
@@ -134,21 +174,36 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     eligible[k] = true;
     u_edge[k] = edge_outward(v[k], v[(k + 1) % 3], v[(k + 2) % 3], N);
   }
+  // A scan value's bound below spares its evaluation where the value can neither separate (a
+  // bound at or above -margin) nor be the scan's least (a bound above the least value found): the
+  // scan then holds +infinity there, which the search never starts from, so the searches and
+  // their results are the same as with every value evaluated. The bound is the support's lower
+  // bound, raised by every support point s of the particle known so far (the face query's, the
+  // scan's own): h(-n) >= -n . s.
   double scan[3][edge_scan_points + 1];
+  double scan_lower[3][edge_scan_points + 1];
+  Vec3 scan_n[3][edge_scan_points + 1];
+  const double point_margin = 1e-12 * r_bound;  // (rounding of a support point's bound)
+  bool known[3][edge_scan_points + 1];
   bool scanned[3] = {false, false, false};
+  const ScanDirections& sd = scan_directions();
   if (shortcuts) {
     const double margin = 1e-9 * r_bound;
-    const ScanDirections& sd = scan_directions();
     double f_bound[3][edge_scan_points + 1];
     for (int k = 0; k < 3; ++k) {
       if (!eligible[k]) continue;
       for (int j = 1; j <= edge_scan_points; ++j) {
         const Vec3 n = sd.cos[j] * N + sd.sin[j] * u_edge[k];
-        f_bound[k][j] = superquadric_support_upper_bound(A, shortcuts->bound, R.transpose() * (-n)) + n.dot(v[k]);
+        const Vec3 d = R.transpose() * (-n);
+        f_bound[k][j] = superquadric_support_upper_bound(A, shortcuts->bound, d) + n.dot(v[k]);
         if (f_bound[k][j] < -margin) {
           shortcuts->add_separating(n, f_bound[k][j] - n.dot(v[k]));
           return best;
         }
+        // (The face query's support point pA bounds it too.)
+        scan_lower[k][j] = std::max(superquadric_support_lower_bound(A, shortcuts->bound, d) + n.dot(v[k]),
+                                    n.dot(v[k] - pA) - point_margin);
+        scan_n[k][j] = n;
       }
     }
     for (int k = 0; k < 3; ++k) {
@@ -156,15 +211,22 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
       int order[edge_scan_points];
       for (int j = 1; j <= edge_scan_points; ++j) order[j - 1] = j;
       std::sort(order, order + edge_scan_points, [&](int i, int j) { return f_bound[k][i] < f_bound[k][j]; });
+      for (int j = 0; j <= edge_scan_points; ++j) known[k][j] = false;
       for (const int j : order) {
+        if (!(scan_lower[k][j] < -margin)) continue;  // it cannot separate: evaluated if the search needs it
         const Vec3 n = sd.cos[j] * N + sd.sin[j] * u_edge[k];
-        scan[k][j] = edge_f_along(bA, n, v[k]);
+        Vec3 s;
+        scan[k][j] = edge_f_along(bA, n, v[k], &s);
+        known[k][j] = true;
         if (scan[k][j] < -margin) {
           shortcuts->add_separating(n, scan[k][j] - n.dot(v[k]));
           return best;
         }
+        for (int r = 1; r <= edge_scan_points; ++r)  // (its support point bounds the others)
+          if (!known[k][r]) scan_lower[k][r] = std::max(scan_lower[k][r], scan_n[k][r].dot(v[k] - s) - point_margin);
       }
       scan[k][0] = h_face + N.dot(v[k]);  // (theta = 0: the face query's direction, exactly)
+      known[k][0] = true;
       scanned[k] = true;
     }
   }
@@ -203,16 +265,47 @@ ShapeContact triangle_contact(const SuperQuadric& A, const Vec3& x, const Mat3& 
     };
     double fe;
     bool refined = false;
+    if (scanned[k]) {
+      // The rest of the scan that can hold its least value.
+      scan_least(scan[k], scan_lower[k], known[k], scan_n[k], v[k], point_margin, edge_scan_points,
+                 [&](int j, Vec3& s) { return edge_f_along(bA, sd.cos[j] * N + sd.sin[j] * u_edge[k], v[k], &s); });
+    }
+    // (A value at or below 0 separates the two: the search stops at the first one.)
     double th =
         scan_newton_minimise(f_edge, f_edge3, 0.0, pi, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined,
-                             scanned[k] ? scan[k] : nullptr);
+                             scanned[k] ? scan[k] : nullptr, 0.0);
     const double cone = mask.edge_cone_rad[k];
     if (fe > 0.0 && th > cone) {
       // The least overlap lies beyond the edge's normal cone, where the mesh's support is another
       // feature: the edge's own is the least over its cone (none for a concave or flat edge; one
       // at the cone's end is the other face's).
       if (!(cone > 1e-8)) return true;
-      th = scan_newton_minimise(f_edge, f_edge3, 0.0, cone, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined);
+      // Its scan: theta = 0 is the face query's value (as above), then the cone's end (where the
+      // least mostly lies: the least beyond the cone came down towards it), the rest as far as it
+      // can hold the least (with bounds below at the scan's own directions).
+      double cone_scan[edge_scan_points + 1] = {};
+      if (scanned[k]) {
+        const double step = (cone - 0.0) / edge_scan_points;  // (scan_newton_minimise's points)
+        double lower[edge_scan_points + 1];
+        bool have[edge_scan_points + 1];
+        Vec3 dirs[edge_scan_points + 1];
+        Vec3 s_end;  // the cone end's support point: with the face query's, it bounds the others
+        const double t_end = 0.0 + edge_scan_points * step;
+        cone_scan[edge_scan_points] = edge_f_along(bA, std::cos(t_end) * N + std::sin(t_end) * u, p0, &s_end);
+        cone_scan[0] = scan[k][0];
+        for (int j = 0; j <= edge_scan_points; ++j) {
+          const double t = 0.0 + j * step;
+          dirs[j] = std::cos(t) * N + std::sin(t) * u;
+          lower[j] = std::max({superquadric_support_lower_bound(A, shortcuts->bound, R.transpose() * (-dirs[j])) +
+                                   dirs[j].dot(p0),
+                               dirs[j].dot(p0 - pA) - point_margin, dirs[j].dot(p0 - s_end) - point_margin});
+          have[j] = j == 0 || j == edge_scan_points;
+        }
+        scan_least(cone_scan, lower, have, dirs, p0, point_margin, edge_scan_points,
+                   [&](int j, Vec3& s) { return edge_f_along(bA, dirs[j], p0, &s); });
+      }
+      th = scan_newton_minimise(f_edge, f_edge3, 0.0, cone, edge_scan_points, 1e-10, 1e-15 * r_bound, fe, &refined,
+                                scanned[k] ? cone_scan : nullptr, 0.0);
       if (fe > 0.0 && th > cone - 1e-8) return true;
     }
     if (!(fe > 0.0)) {

@@ -204,6 +204,37 @@ TEST_CASE("the two-body support query gives each body's single query bit for bit
   CHECK(worst_surface < 1e-12);
 }
 
+TEST_CASE("support lower bound: never above the support, exact along the axes and the diagonals", "[superquadric]") {
+  // L(d) = max(||w||_2, 3^(-1/m) ||w||_1) (the ellipsoid with the shape's half-extents and the
+  // box with its corners on the surface, both inside the shape): over random shapes and
+  // directions never above the support function and never looser than the ellipsoid alone
+  // allows (h <= ||w||_1 <= sqrt(3) ||w||_2); along a body axis (the ellipsoid's tip) and a
+  // diagonal (the box's corner) it is the support to rounding.
+  std::mt19937_64 rng(223);
+  double worst_ratio = 1.0, least_ratio = 10.0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const SuperQuadric s{uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0),
+                         trial % 7 == 0 ? 2.0 : uniform(rng, 2.0, 12.0)};
+    const SupportBound k = superquadric_support_bound(s);
+    const Vec3 d = uniform(rng, 0.1, 10.0) * random_unit(rng);
+    const double h = superquadric_support(s, d), L = superquadric_support_lower_bound(s, k, d);
+    INFO("trial " << trial << " m " << s.m << " h " << h << " L " << L);
+    REQUIRE(L <= h);
+    REQUIRE(L > 0.0);
+    worst_ratio = std::max(worst_ratio, h / L);
+    least_ratio = std::min(least_ratio, h / L);
+    for (int i = 0; i < 3; ++i) {
+      const double ha = superquadric_support(s, Vec3::Unit(i));
+      CHECK(superquadric_support_lower_bound(s, k, Vec3::Unit(i)) >= ha * (1.0 - 1e-11));
+    }
+    const Vec3 diag(1.0 / s.a_m, 1.0 / s.b_m, 1.0 / s.c_m);  // w = (1, 1, 1)
+    CHECK(superquadric_support_lower_bound(s, k, diag) >= superquadric_support(s, diag) * (1.0 - 1e-11));
+  }
+  WARN("support over its lower bound: " << least_ratio << " to " << worst_ratio);
+  CHECK(worst_ratio < std::sqrt(3.0));  // a bound worth testing with
+  CHECK(least_ratio < 1.0 + 1e-3);      // and random directions come near the tight ones
+}
+
 TEST_CASE("support upper bound: never below the support, exact along the axes and the diagonals", "[superquadric]") {
   // The bound's three bodies (box, ellipsoid, octahedron) hold the shape: over random shapes and
   // directions it is never below the support function, and it is no looser than the worst of

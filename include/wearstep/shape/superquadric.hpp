@@ -87,6 +87,20 @@ inline double superquadric_support_upper_bound(const SuperQuadric& s, const Supp
   return std::min(l1, std::min(l2, linf)) * (1.0 + 1e-12);
 }
 
+// A lower bound of the support function, from the same w: with q = m / (m - 1) <= 2 (m >= 2),
+// ||w||_q >= ||w||_2, and by Hoelder's inequality ||w||_1 <= 3^(1 - 1/q) ||w||_q = 3^(1/m) ||w||_q,
+// so h(d) >= L(d) = max(||w||_2, 3^(-1/m) ||w||_1): the shape holds its ellipsoid with
+// half-extents (a, b, c) and the box with half-extents 3^(-1/m) (a, b, c), whose corners lie on
+// its surface. Exact along the body axes (the ellipsoid) and the diagonals (the box's corners).
+// 3^(-1/m) is k_o / 3.
+inline double superquadric_support_lower_bound(const SuperQuadric& s, const SupportBound& k, const Vec3& d_local) {
+  const Vec3 w = Vec3(s.a_m * d_local.x(), s.b_m * d_local.y(), s.c_m * d_local.z()).cwiseAbs();
+  const double l1 = (k.octahedron / 3.0) * (w.x() + w.y() + w.z());
+  const double l2 = std::sqrt(w.squaredNorm());
+  // (The factor covers the rounding of L, of k_o's own upward factor and of the support function.)
+  return std::max(l1, l2) * (1.0 - 1e-12);
+}
+
 // Support point: the surface point where d . x is largest (x_i = a_i sgn(w_i) (|w_i| / h)^(q-1)).
 // Returns h(d); writes the point. d = 0 gives h = 0 and the centre.
 double superquadric_support_point(const SuperQuadric& s, const Vec3& d_local, Vec3& point_local_m);
