@@ -91,7 +91,9 @@ COMPARE_BOWLS = {"quantities": [("mean_torque_N_m", "mean blade torque", "mN m",
                                 ("mean_particle_z_m", "mean particle height", "mm", 1e3),
                                 ("bed_turn", "bed's angular speed / blade's", "", 1.0),
                                 ("riders_start", "particles over the blade, window's start", "", 1.0),
-                                ("riders", "particles over the blade, window's end", "", 1.0)],
+                                ("riders", "particles over the blade, window's end", "", 1.0),
+                                ("riders_busier_arm", "of them over the busier arm", "", 1.0),
+                                ("riders_lesser_arm", "of them over the other arm", "", 1.0)],
                  "a": ("half bowl", ["half bowl"]),
                  "b": ("full bowl", ["reference", "noise", "bed"])}
 
@@ -505,15 +507,25 @@ def field_l2(bins, ref_bins):
     return float(np.linalg.norm(x - r) / np.linalg.norm(r)), x, r
 
 
-def riders(c):
-    """Particles riding over the blade at checkpoint c: centre above the blade's top by more than
-    one particle diameter (d_max) and within d_max of its mid-plane, per full bowl (a half bowl's
-    count doubled)."""
+def rider_arms(c):
+    """Particles riding over each arm of the blade at checkpoint c (centre above the blade's top
+    by more than one particle diameter, d_max, and within d_max of its mid-plane), the busier arm
+    first. A half bowl holds one arm's particles (the other's are their images): both counts."""
     d = c.case_float("particles", "d_max_m")
     top = c.case_float("blade", "height_m") + c.case_float("blade", "floor_clearance_m")
+    along = c.x[:, 0] * np.cos(c.angle) + c.x[:, 1] * np.sin(c.angle)
     across = -c.x[:, 0] * np.sin(c.angle) + c.x[:, 1] * np.cos(c.angle)
-    n = int(np.count_nonzero((c.x[:, 2] > top + d) & (np.abs(across) < d)))
-    return 2 * n if c.case.get("bowl", {}).get("symmetry") == "half" else n
+    over = (c.x[:, 2] > top + d) & (np.abs(across) < d)
+    if c.case.get("bowl", {}).get("symmetry") == "half":
+        n = int(np.count_nonzero(over))
+        return n, n
+    a, b = int(np.count_nonzero(over & (along > 0))), int(np.count_nonzero(over & (along <= 0)))
+    return max(a, b), min(a, b)
+
+
+def riders(c):
+    """Particles riding over the blade at checkpoint c (rider_arms), per full bowl."""
+    return sum(rider_arms(c))
 
 
 def bed_state(path):
@@ -523,8 +535,9 @@ def bed_state(path):
     import plots
     c = plots.Checkpoint(path)
     start = path[:-len("-end.h5")] + "-start.h5" if path.endswith("-end.h5") else None
+    busier, lesser = rider_arms(c)
     out = {"bed_turn": plots.bed_turn_fraction(c), "mean_particle_z_m": float(c.x[:, 2].mean()),
-           "riders": riders(c)}
+           "riders": busier + lesser, "riders_busier_arm": busier, "riders_lesser_arm": lesser}
     if start and os.path.exists(start):
         out["riders_start"] = riders(plots.Checkpoint(start))
     return out
