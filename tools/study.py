@@ -642,7 +642,10 @@ def cmd_report(args):
         json.dump(results, f, indent=1)
     write_table(results, os.path.join(d, "table.md"))
     chart(results, os.path.join(d, "speed-accuracy.png"))
-    log("wrote %s/results.json, table.md, speed-accuracy.png" % d)
+    if "compare" in PLANS[results["plan"]]:
+        riders_chart(results, os.path.join(d, "riders.png"))
+    log("wrote %s/results.json, table.md, speed-accuracy.png%s" % (
+        d, ", riders.png" if "compare" in PLANS[results["plan"]] else ""))
 
 
 def borrowed_floor(plan, results):
@@ -676,7 +679,10 @@ def cmd_tables(args):
     os.makedirs(args.dir, exist_ok=True)
     write_table(res, os.path.join(args.dir, "table.md"))
     chart(res, os.path.join(args.dir, "speed-accuracy.png"))
-    log("wrote %s/table.md, speed-accuracy.png from %s" % (args.dir, path))
+    if "compare" in PLANS.get(res["plan"], {}):
+        riders_chart(res, os.path.join(args.dir, "riders.png"))
+    log("wrote %s/table.md, speed-accuracy.png%s from %s" % (
+        args.dir, ", riders.png" if "compare" in PLANS.get(res["plan"], {}) else "", path))
 
 
 def rank_sum_p(a, b):
@@ -811,6 +817,37 @@ def chart(res, path):
     fig.savefig(path, dpi=110)
 
 
+def riders_chart(res, path):
+    """The compare plan's particles over each arm of the blade at the window's end, busier arm
+    against the other, one point per whole window: a half bowl's lie on the diagonal by
+    construction, a full bowl's off it where its bed heaps onto one arm."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    spec = PLANS[res["plan"]]["compare"]
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    top = 1
+    for (name, knobs), colour, marker in zip((spec["a"], spec["b"]), ("C1", "C0"), ("s", "o")):
+        runs = [r for r in res["runs"] if r["knob"] in knobs]
+        runs += [res["reference_run"]] if "reference" in knobs else []
+        pts = [(r["riders_lesser_arm"], r["riders_busier_arm"]) for r in runs if "riders_busier_arm" in r]
+        if pts:
+            ax.scatter([p[0] for p in pts], [p[1] for p in pts], color=colour, marker=marker, s=40,
+                       label="%s (%d windows)" % (name, len(pts)), zorder=3)
+            top = max(top, max(p[1] for p in pts))
+    ax.plot([0, top * 1.05], [0, top * 1.05], "k:", lw=0.8, label="both arms alike")
+    ax.set_xlim(0, top * 1.05)
+    ax.set_ylim(0, top * 1.05)
+    ax.set_xlabel("particles over the other arm, window's end")
+    ax.set_ylabel("particles over the busier arm, window's end")
+    ax.set_title("%s: particles riding over each arm of the blade" % res["case"], fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def tally_errors(path):
     """Per-triangle relative standard error of S_E of a checkpoint's tally: from the window's
     blocks (batch means) and, for a pooled tally, from the spread between its members (the
@@ -935,6 +972,11 @@ def cmd_selftest(args):
         check(names == ["seed1", "dt-t_c10", "edge-1mm"], "every run reported: %s" % names)
         check(all(math.isfinite(r[m]) for r in res["runs"] for m, _, _, _ in METRICS),
               "every error is a finite number")
+        ref_run = res["reference_run"]
+        check(ref_run["riders_busier_arm"] >= ref_run["riders_lesser_arm"] >= 0 and
+              ref_run["riders_busier_arm"] + ref_run["riders_lesser_arm"] == ref_run["riders"],
+              "riders per arm: busier first, summing to the bowl's (%d + %d = %d)" % (
+                  ref_run["riders_busier_arm"], ref_run["riders_lesser_arm"], ref_run["riders"]))
         coarse = [r for r in res["runs"] if r["name"] == "dt-t_c10"][0]
         check(coarse["window_steps"] * 2 == info["window"]["steps_total"],
               "t_c/10 takes half the reference's steps (%d vs %d)" % (coarse["window_steps"],
@@ -955,6 +997,14 @@ def cmd_selftest(args):
         cmd_tables(argparse.Namespace(plan="tiny", results=os.path.join(d, "results.json"), dir=again))
         with open(os.path.join(d, "table.md")) as f1, open(os.path.join(again, "table.md")) as f2:
             check(f1.read() == f2.read(), "tables from results.json reproduce table.md")
+        # A compare plan's riders chart, from its committed results.
+        committed = os.path.join(ROOT, "docs", "results", "study-mini-sq-half-2rev.json")
+        cmd_tables(argparse.Namespace(plan="mini-sq-half-2rev", results=committed, dir=os.path.join(d, "sq")))
+        png = os.path.join(d, "sq", "riders.png")
+        with open(png, "rb") as f:
+            head = f.read(8)
+        check(head == b"\x89PNG\r\n\x1a\n" and os.path.getsize(png) > 10000,
+              "the riders chart of a compare plan is a PNG of more than 10 kB (%d bytes)" % os.path.getsize(png))
     # The exact rank-sum test against counts done by hand: of the 20 splits of six values into
     # threes, only the observed one and its mirror are as extreme as [1, 2, 3] against [4, 5, 6].
     check(abs(rank_sum_p([1, 2, 3], [4, 5, 6]) - 0.1) < 1e-12, "rank-sum p of fully separated threes is 2/20")
