@@ -162,14 +162,16 @@ bool replaces(const SuperquadricMeshContact& c, const SuperquadricMeshContact& o
 int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat& q, const MatrixX3d& V,
                                const MatrixX3i& F, const MeshAdjacency& adj, const std::int32_t* candidates,
                                int n_candidates, SuperquadricMeshContact* out, int max_out,
-                               const ShapeContactOptions& o, ContactCounters* counters) {
+                               const ShapeContactOptions& o, ContactCounters* counters, const ShapeFactors* factors) {
   if (adj.normal.size() != static_cast<std::size_t>(F.rows()) || adj.flat.size() != adj.normal.size() ||
       adj.edge_cone_rad.size() != 3 * adj.normal.size())
     throw Error("super-quadric mesh contact: the mesh adjacency was built for another mesh");
-  const double r_bound = superquadric_bounding_radius_m(A);
+  const ShapeFactors own = factors ? ShapeFactors{} : superquadric_factors(A);
+  const ShapeFactors& k = factors ? *factors : own;
+  const double r_bound = k.bounding_radius_m;
   const Mat3 R = q.normalized().toRotationMatrix();
   TriangleShortcuts shortcuts;
-  shortcuts.bound = superquadric_support_bound(A);
+  shortcuts.bound = k.bound;
   const int n_tri = candidates ? n_candidates : static_cast<int>(F.rows());
   int n_out = 0;
   for (int ci = 0; ci < n_tri; ++ci) {

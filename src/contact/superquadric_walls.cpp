@@ -46,9 +46,9 @@ bool superquadric_cylinder_may_touch(const SuperQuadric& A, const Vec3& x, const
 }
 
 ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Vec3& x, const Quat& q,
-                                                 double bowl_radius_m) {
+                                                 double bowl_radius_m, const ShapeFactors* factors) {
   ShapeContact c;
-  const double r_bound = superquadric_bounding_radius_m(A);
+  const double r_bound = factors ? factors->bounding_radius_m : superquadric_bounding_radius_m(A);
   const double rho = std::hypot(x.x(), x.y());
   if (rho + r_bound <= bowl_radius_m) return c;
   const Mat3 R = q.normalized().toRotationMatrix();

@@ -189,6 +189,10 @@ SupportBound superquadric_support_bound(const SuperQuadric& s) {
   return SupportBound{std::sqrt(3.0) * k * (1.0 + 1e-15), 3.0 * k * (1.0 + 1e-15)};
 }
 
+ShapeFactors superquadric_factors(const SuperQuadric& s) {
+  return ShapeFactors{superquadric_bounding_radius_m(s), superquadric_support_bound(s)};
+}
+
 double superquadric_support(const SuperQuadric& s, const Vec3& d) { return support_core(s, d).h; }
 
 double superquadric_support_point(const SuperQuadric& s, const Vec3& d, Vec3& point) {

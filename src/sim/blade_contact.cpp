@@ -98,7 +98,8 @@ int blade_contacts(const Scene& scene, const BladePose& pose, const SphereMotion
 
 int blade_contacts_superquadric(const Scene& scene, const BladePose& pose, const SuperQuadric& shape, const ShapeMotion& p,
                                 const BladeSlot* old_slots, int n_old, BladeSlot* new_slots, BladeHit* hits,
-                                Vec3& force_N, Vec3& torque_N_m, ContactCounters& counters) {
+                                Vec3& force_N, Vec3& torque_N_m, ContactCounters& counters,
+                                const ShapeFactors* factors) {
   const double ca = pose.cos, sa = pose.sin;
   const Vec3 xb = rotate_z(p.x_m, ca, -sa);
   if (!scene.blade->may_touch(xb, p.bounding_radius_m)) return 0;
@@ -111,7 +112,7 @@ int blade_contacts_superquadric(const Scene& scene, const BladePose& pose, const
   SuperquadricMeshContact mc[max_blade_contacts_per_particle];
   const int found = superquadric_mesh_contacts(shape, xb, qb, scene.blade->V(), scene.blade->F(), *scene.blade_adjacency,
                                                cand, n_cand, mc, max_blade_contacts_per_particle, scene.sq_options,
-                                               &counters);
+                                               &counters, factors);
   Found f[max_blade_contacts_per_particle];
   for (int c = 0; c < found; ++c) {
     const ShapeContact& k = mc[c].contact;

@@ -18,7 +18,7 @@ SuperquadricEngine::SuperquadricEngine(const Scene& scene, State& state) : Engin
   f_new_.assign(n_, Vec3::Zero());
   t_new_.assign(n_, Vec3::Zero());
   shape_.resize(n_);
-  support_bound_.resize(n_);
+  factors_.resize(n_);
   q_.resize(n_);
   rot_.resize(n_);
   omega_body_.assign(n_, Vec3::Zero());
@@ -28,7 +28,7 @@ SuperquadricEngine::SuperquadricEngine(const Scene& scene, State& state) : Engin
     // Pair and wall tests take the state's radius as the bounding radius.
     if (!(P.radius_m[p] >= superquadric_bounding_radius_m(shape_[p]) * (1.0 - 1e-12)))
       throw Error("particle " + std::to_string(p) + ": its radius_m is smaller than its super-quadric's bounding radius");
-    support_bound_[p] = superquadric_support_bound(shape_[p]);
+    factors_[p] = superquadric_factors(shape_[p]);
     q_[p] = particle_orientation(P, p);
     rot_[p] = q_[p].normalized().toRotationMatrix();
   }
@@ -302,8 +302,8 @@ void SuperquadricEngine::particle_forces(double angle_rad) {
       // (In reach of the bounding sphere, then a bound from one support evaluation: most of the
       // particles in reach are not touching, and the full search takes dozens.)
       still_wall(scene_.has_cylinder && (reach <= 0.0 || x.x() * x.x() + x.y() * x.y() > reach * reach) &&
-                     superquadric_cylinder_may_touch(shape_[p], x, rot_[p], R, scene_.bowl_radius_m, &support_bound_[p]),
-                 [&] { return superquadric_cylinder_inner_contact(shape_[p], x, q_[p], scene_.bowl_radius_m); },
+                     superquadric_cylinder_may_touch(shape_[p], x, rot_[p], R, scene_.bowl_radius_m, &factors_[p].bound),
+                 [&] { return superquadric_cylinder_inner_contact(shape_[p], x, q_[p], scene_.bowl_radius_m, &factors_[p]); },
                  walls_.xi_cylinder_m[p], walls_.on_cylinder[p]);
       // Blade.
       std::uint8_t n_new = 0;
@@ -312,7 +312,7 @@ void SuperquadricEngine::particle_forces(double angle_rad) {
           const int found = blade_contacts_superquadric(
               scene_, pose, shape_[p],
               ShapeMotion{x, q_[p], kin.v_pred_m_s, kin.w_pred_rad_s, kin.v_half_m_s, kin.w_half_rad_s, R, m},
-              blade_.of(old, p), blade_.count[old][p], blade_.of(nxt, p), blade_.hits_of(p), f, t, cc);
+              blade_.of(old, p), blade_.count[old][p], blade_.of(nxt, p), blade_.hits_of(p), f, t, cc, &factors_[p]);
           n_new = static_cast<std::uint8_t>(found);
           blade_count += found;
         } catch (...) {

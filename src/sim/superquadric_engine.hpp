@@ -51,7 +51,7 @@ class SuperquadricEngine final : public EngineBase {
   static constexpr std::size_t prefetch_ahead = 8;  // pairs ahead in the pair pass
 
   std::vector<SuperQuadric> shape_;
-  std::vector<SupportBound> support_bound_;  // of shape_ (its factors depend on the shape alone)
+  std::vector<ShapeFactors> factors_;  // of shape_ (bounding radius and support bound: the shape alone)
   std::vector<Quat> q_;
   std::vector<Eigen::Matrix3d> rot_;  // q_ as a rotation matrix (body to world), set with q_ in the drift
   std::vector<Vec3> omega_body_;

@@ -61,10 +61,12 @@ struct SuperquadricMeshContact {
 //     over a shallow crease of a worn surface would otherwise feel it two or three times).
 // Candidates are visited in the given order (pass them sorted, as the grid does, for results
 // that do not depend on the broad phase). Writes at most max_out contacts sorted by triangle and
-// returns their number; throws Error if more would be needed. No allocation.
+// returns their number; throws Error if more would be needed. No allocation. factors: A's
+// (superquadric_factors), or nullptr to compute them here.
 int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x_m, const Quat& q, const MatrixX3d& V,
                                const MatrixX3i& F, const MeshAdjacency& adjacency, const std::int32_t* candidates,
                                int n_candidates, SuperquadricMeshContact* out, int max_out,
-                               const ShapeContactOptions& options = {}, ContactCounters* counters = nullptr);
+                               const ShapeContactOptions& options = {}, ContactCounters* counters = nullptr,
+                               const ShapeFactors* factors = nullptr);
 
 }  // namespace wearstep

@@ -23,8 +23,9 @@ ShapeContact superquadric_plane_contact(const SuperQuadric& A, const Vec3& x_m, 
 // deepest point and the wall along the radius. Where a flat face lies against the wall there are
 // two near-equal maxima (the ends of the face, since the wall curves towards them); the larger
 // one sampled is reported, so the point may swap ends as the particle turns.
+// factors: A's (superquadric_factors), or nullptr to compute them here.
 ShapeContact superquadric_cylinder_inner_contact(const SuperQuadric& A, const Vec3& x_m, const Quat& q,
-                                                 double bowl_radius_m);
+                                                 double bowl_radius_m, const ShapeFactors* factors = nullptr);
 
 // False when the particle provably stays inside the cylinder of radius R about the z axis (so
 // superquadric_cylinder_inner_contact would find no contact), from one support evaluation: with

@@ -78,6 +78,14 @@ struct SupportBound {
   double octahedron = 1.0;  // k_o = 3^(1 - 1/m)
 };
 SupportBound superquadric_support_bound(const SuperQuadric& s);
+
+// What the wall and blade searches need of a shape besides its half-extents (powers of m),
+// computed once per particle rather than per query: the same values either way.
+struct ShapeFactors {
+  double bounding_radius_m = 0.0;  // superquadric_bounding_radius_m
+  SupportBound bound;              // superquadric_support_bound
+};
+ShapeFactors superquadric_factors(const SuperQuadric& s);
 inline double superquadric_support_upper_bound(const SuperQuadric& s, const SupportBound& k, const Vec3& d_local) {
   const Vec3 w = Vec3(s.a_m * d_local.x(), s.b_m * d_local.y(), s.c_m * d_local.z()).cwiseAbs();
   const double l1 = w.x() + w.y() + w.z();

@@ -67,6 +67,7 @@ int blade_contacts(const Scene& scene, const BladePose& pose, const SphereMotion
 // where it reports it. Counts its narrow-phase calls in `counters`.
 int blade_contacts_superquadric(const Scene& scene, const BladePose& pose, const SuperQuadric& shape, const ShapeMotion& p,
                                 const BladeSlot* old_slots, int n_old, BladeSlot* new_slots, BladeHit* hits,
-                                Vec3& force_N, Vec3& torque_N_m, ContactCounters& counters);
+                                Vec3& force_N, Vec3& torque_N_m, ContactCounters& counters,
+                                const ShapeFactors* factors = nullptr);
 
 }  // namespace wearstep
