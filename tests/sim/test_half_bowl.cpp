@@ -221,7 +221,8 @@ TEST_CASE("a super-quadric half-bowl run follows the mirrored full run as the bl
   // The blade starts 5 degrees before the seam and passes it at about step 830, with the bed
   // over it: the half bowl must follow the mirrored full bowl through the passage as it does
   // elsewhere, the search's tolerance growing through the flow's chaos, with no
-  // jump where the blade crosses. (No blade contact itself crosses the seam in this scene.)
+  // jump where the blade crosses. (No blade contact itself crosses the seam in this scene: the
+  // next test carries one across.)
   const MirrorRun r = run_mirrored({"particles.shape=superquadric", "time.settle_s=0.03", "blade.initial_angle_rad=2.9287"},
                                    1500, 30, 110);
   check_mirrored(r, 1e-7, 1e-4, 1e-5);
