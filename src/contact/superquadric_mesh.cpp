@@ -167,11 +167,11 @@ int superquadric_mesh_contacts(const SuperQuadric& A, const Vec3& x, const Quat&
       adj.edge_cone_rad.size() != 3 * adj.normal.size())
     throw Error("super-quadric mesh contact: the mesh adjacency was built for another mesh");
   const ShapeFactors own = factors ? ShapeFactors{} : superquadric_factors(A);
-  const ShapeFactors& k = factors ? *factors : own;
-  const double r_bound = k.bounding_radius_m;
+  const ShapeFactors& shape_factors = factors ? *factors : own;
+  const double r_bound = shape_factors.bounding_radius_m;
   const Mat3 R = q.normalized().toRotationMatrix();
   TriangleShortcuts shortcuts;
-  shortcuts.bound = k.bound;
+  shortcuts.bound = shape_factors.bound;
   const int n_tri = candidates ? n_candidates : static_cast<int>(F.rows());
   int n_out = 0;
   for (int ci = 0; ci < n_tri; ++ci) {
