@@ -706,6 +706,12 @@ def rank_sum_p(a, b):
     return hits / math.comb(n, k)
 
 
+def compare_records(res, knobs):
+    """The whole windows of one compare group: its runs, and the reference if the group names it."""
+    runs = [r for r in res["runs"] if r["knob"] in knobs]
+    return runs, runs + ([res["reference_run"]] if "reference" in knobs else [])
+
+
 def comparison_lines(res):
     """The plan's two groups of whole windows ("compare"): how many of each group's runs are within
     the noise floor on the shear field and the worn blade, then for each quantity its median and
@@ -715,8 +721,7 @@ def comparison_lines(res):
         return []
     groups = []
     for name, knobs in (spec["a"], spec["b"]):
-        runs = [r for r in res["runs"] if r["knob"] in knobs]
-        records = runs + ([res["reference_run"]] if "reference" in knobs else [])
+        runs, records = compare_records(res, knobs)
         judged = [r for r in runs if r["knob"] != "noise"]
         within = sum(1 for r in judged if not r["above_noise"]["shear_L2"] and not r["above_noise"]["hausdorff_um"])
         groups.append((name, records, within, len(judged)))
@@ -828,9 +833,8 @@ def riders_chart(res, path):
     fig, ax = plt.subplots(figsize=(5.6, 5.2))
     top = 1
     for (name, knobs), colour, marker in zip((spec["a"], spec["b"]), ("C1", "C0"), ("s", "o")):
-        runs = [r for r in res["runs"] if r["knob"] in knobs]
-        runs += [res["reference_run"]] if "reference" in knobs else []
-        pts = [(r["riders_lesser_arm"], r["riders_busier_arm"]) for r in runs if "riders_busier_arm" in r]
+        pts = [(r["riders_lesser_arm"], r["riders_busier_arm"]) for r in compare_records(res, knobs)[1]
+               if "riders_busier_arm" in r]
         if pts:
             ax.scatter([p[0] for p in pts], [p[1] for p in pts], color=colour, marker=marker, s=40,
                        label="%s (%d windows)" % (name, len(pts)), zorder=3)

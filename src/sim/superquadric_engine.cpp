@@ -25,10 +25,10 @@ SuperquadricEngine::SuperquadricEngine(const Scene& scene, State& state) : Engin
   motion_.assign(n_, Motion{Vec3::Zero(), 0.0});
   for (std::size_t p = 0; p < n_; ++p) {
     shape_[p] = particle_shape(P, p);
-    // Pair and wall tests take the state's radius as the bounding radius.
-    if (!(P.radius_m[p] >= superquadric_bounding_radius_m(shape_[p]) * (1.0 - 1e-12)))
-      throw Error("particle " + std::to_string(p) + ": its radius_m is smaller than its super-quadric's bounding radius");
     factors_[p] = superquadric_factors(shape_[p]);
+    // Pair and wall tests take the state's radius as the bounding radius.
+    if (!(P.radius_m[p] >= factors_[p].bounding_radius_m * (1.0 - 1e-12)))
+      throw Error("particle " + std::to_string(p) + ": its radius_m is smaller than its super-quadric's bounding radius");
     q_[p] = particle_orientation(P, p);
     rot_[p] = q_[p].normalized().toRotationMatrix();
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -204,19 +205,32 @@ TEST_CASE("the two-body support query gives each body's single query bit for bit
   CHECK(worst_surface < 1e-12);
 }
 
+namespace {
+
+// The bounds' random cases: 20,000 shapes (every seventh an ellipsoid) and directions of any
+// length; f(trial, shape, its SupportBound, direction).
+template <class F>
+void for_random_bound_cases(std::uint64_t seed, F&& f) {
+  std::mt19937_64 rng(seed);
+  for (int trial = 0; trial < 20000; ++trial) {
+    const SuperQuadric s{uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0),
+                         trial % 7 == 0 ? 2.0 : uniform(rng, 2.0, 12.0)};
+    const SupportBound k = superquadric_support_bound(s);
+    const Vec3 d = uniform(rng, 0.1, 10.0) * random_unit(rng);
+    f(trial, s, k, d);
+  }
+}
+
+}  // namespace
+
 TEST_CASE("support lower bound: never above the support, exact along the axes and the diagonals", "[superquadric]") {
   // L(d) = max(||w||_2, 3^(-1/m) ||w||_1) (the ellipsoid with the shape's half-extents and the
   // box with its corners on the surface, both inside the shape): over random shapes and
   // directions never above the support function and never looser than the ellipsoid alone
   // allows (h <= ||w||_1 <= sqrt(3) ||w||_2); along a body axis (the ellipsoid's tip) and a
   // diagonal (the box's corner) it is the support to rounding.
-  std::mt19937_64 rng(223);
   double worst_ratio = 1.0, least_ratio = 10.0;
-  for (int trial = 0; trial < 20000; ++trial) {
-    const SuperQuadric s{uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0),
-                         trial % 7 == 0 ? 2.0 : uniform(rng, 2.0, 12.0)};
-    const SupportBound k = superquadric_support_bound(s);
-    const Vec3 d = uniform(rng, 0.1, 10.0) * random_unit(rng);
+  for_random_bound_cases(223, [&](int trial, const SuperQuadric& s, const SupportBound& k, const Vec3& d) {
     const double h = superquadric_support(s, d), L = superquadric_support_lower_bound(s, k, d);
     INFO("trial " << trial << " m " << s.m << " h " << h << " L " << L);
     REQUIRE(L <= h);
@@ -229,7 +243,7 @@ TEST_CASE("support lower bound: never above the support, exact along the axes an
     }
     const Vec3 diag(1.0 / s.a_m, 1.0 / s.b_m, 1.0 / s.c_m);  // w = (1, 1, 1)
     CHECK(superquadric_support_lower_bound(s, k, diag) >= superquadric_support(s, diag) * (1.0 - 1e-11));
-  }
+  });
   WARN("support over its lower bound: " << least_ratio << " to " << worst_ratio);
   CHECK(worst_ratio < std::sqrt(3.0));  // a bound worth testing with
   CHECK(least_ratio < 1.0 + 1e-3);      // and random directions come near the tight ones
@@ -240,13 +254,8 @@ TEST_CASE("support upper bound: never below the support, exact along the axes an
   // directions it is never below the support function, and it is no looser than the worst of
   // them allows (the box's 3^(1/m) on a diagonal); along a body axis and a diagonal it is the
   // support to rounding (box and ellipsoid are tangent to the shape there).
-  std::mt19937_64 rng(211);
   double worst_ratio = 1.0, least_ratio = 10.0;
-  for (int trial = 0; trial < 20000; ++trial) {
-    const SuperQuadric s{uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0), uniform(rng, 0.2, 1.0),
-                         trial % 7 == 0 ? 2.0 : uniform(rng, 2.0, 12.0)};
-    const SupportBound k = superquadric_support_bound(s);
-    const Vec3 d = uniform(rng, 0.1, 10.0) * random_unit(rng);
+  for_random_bound_cases(211, [&](int trial, const SuperQuadric& s, const SupportBound& k, const Vec3& d) {
     const double h = superquadric_support(s, d), U = superquadric_support_upper_bound(s, k, d);
     INFO("trial " << trial << " m " << s.m << " h " << h << " U " << U);
     REQUIRE(U >= h);
@@ -258,7 +267,7 @@ TEST_CASE("support upper bound: never below the support, exact along the axes an
     }
     const Vec3 diag(1.0 / s.a_m, 1.0 / s.b_m, 1.0 / s.c_m);  // w = (1, 1, 1)
     CHECK(superquadric_support_upper_bound(s, k, diag) <= superquadric_support(s, diag) * (1.0 + 1e-11));
-  }
+  });
   WARN("support bound over support: " << least_ratio << " to " << worst_ratio);
   CHECK(worst_ratio < 1.5);         // a bound worth testing with
   CHECK(least_ratio < 1.0 + 1e-3);  // and random directions come near the tight ones
